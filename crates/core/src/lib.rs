@@ -43,7 +43,7 @@ pub use cracks::{Crack, CrackCountPoint, CrackCounts, CrackCursor, CrackKind, Cr
 pub use fingerprint::{fingerprint, fingerprint_all};
 pub use glam::DVec2;
 pub use ledger::EnergyLedger;
-pub use material::{Material, MaterialId};
+pub use material::{series, Material, MaterialId};
 pub use particles::{ParticleShape, ParticleSpec, Particles};
 pub use pipeline::{Pipeline, PipelineError, TimeStepControl};
 pub use stage::{Access, DtBound, Field, Phase, Stage, StageError};

@@ -49,7 +49,8 @@ pub struct ParticleSpec {
     pub material: MaterialId,
     /// Mass model.
     pub shape: ParticleShape,
-    /// A fixed particle has infinite mass and inertia (never moves).
+    /// A fixed particle has infinite mass and inertia: forces do not move it; it keeps its
+    /// prescribed velocity (zero: it stays where it is).
     pub fixed: bool,
 }
 
@@ -115,6 +116,57 @@ impl Particles {
         self.material.push(spec.material);
         self.shape.push(spec.shape);
         self.len() - 1
+    }
+
+    /// Changes the radius of particle `i` to `radius_m` and recomputes its mass and inertia from
+    /// `density_kg_m3` (genesis grows radii; a fixed particle stays fixed).
+    pub fn set_radius(&mut self, i: usize, radius_m: f64, density_kg_m3: f64) {
+        let shape = self.shape[i];
+        let mass = shape.mass_kg(radius_m, density_kg_m3);
+        let inertia = shape.inertia_kg_m2(radius_m, mass);
+        self.radius[i] = radius_m;
+        self.mass[i] = mass;
+        self.inertia[i] = inertia;
+        if self.inv_mass[i] > 0.0 {
+            self.inv_mass[i] = 1.0 / mass;
+        }
+        if self.inv_inertia[i] > 0.0 {
+            self.inv_inertia[i] = 1.0 / inertia;
+        }
+    }
+
+    /// Makes particle `i` fixed (infinite mass and inertia) moving at `velocity_m_s` with no
+    /// spin: a grip or a prescribed boundary particle. Leapfrog still moves it with its velocity.
+    pub fn fix(&mut self, i: usize, velocity_m_s: DVec2) {
+        self.inv_mass[i] = 0.0;
+        self.inv_inertia[i] = 0.0;
+        self.velocity[i] = velocity_m_s;
+        self.spin[i] = 0.0;
+    }
+
+    /// Removes the particles for which `keep` is false, keeping the order of the others (set-up
+    /// only: contacts and bonds refer to indices, so the state's lists must be empty).
+    pub fn retain(&mut self, keep: &[bool]) {
+        fn filter<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
+            let mut k = 0;
+            v.retain(|_| {
+                k += 1;
+                keep[k - 1]
+            });
+        }
+        filter(&mut self.position, keep);
+        filter(&mut self.velocity, keep);
+        filter(&mut self.spin, keep);
+        filter(&mut self.angle, keep);
+        filter(&mut self.force, keep);
+        filter(&mut self.torque, keep);
+        filter(&mut self.radius, keep);
+        filter(&mut self.mass, keep);
+        filter(&mut self.inv_mass, keep);
+        filter(&mut self.inertia, keep);
+        filter(&mut self.inv_inertia, keep);
+        filter(&mut self.material, keep);
+        filter(&mut self.shape, keep);
     }
 
     /// Reserves room for `n` more particles.

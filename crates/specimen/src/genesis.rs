@@ -1,0 +1,623 @@
+//! PFC-style material genesis (Potyondy & Cundall 2004, sec. 3.1; PHYSICS.md section 3):
+//!
+//! 1. **fill**: radii drawn from the distribution until their area is `(1 - n) W H` (`n` the
+//!    target porosity), placed at half size at random non-overlapping positions in the box;
+//! 2. **expand**: the radii grow to full size in steps, the assembly (frictionless, local
+//!    damping 0.7) relaxing after each;
+//! 3. **servo**: the four walls, under servo control, install the small isotropic stress
+//!    `sigma_0` (a "locked-in" stress that makes the packing dense and every contact loaded);
+//! 4. **floaters**: particles with fewer than `min_contacts` particle contacts grow in steps of
+//!    2 % (at most to 1.5 times their drawn radius) until they have enough, as in PFC's floater
+//!    elimination; the servo then brings the stress back to `sigma_0`.
+//!
+//! Bonds are not part of the packing: they are installed on the loaded packing by the test that
+//! uses it (`hfdem_bonds::install_bonds`), so one packing serves every bond calibration.
+//! Everything is seeded: the same parameters give the same packing bits on any thread count.
+//!
+//! Contact stiffness during genesis: the particles get the PFC2D contact-modulus stiffness
+//! `k_n = 2 E_c t` (`t = 1 m`, so that two particles in series give `E_c t`), `k_s = k_n / 2.5`,
+//! no friction; the walls get the same `k_n`.
+
+use crate::frame::{read_frame, AxisControl, FrameHandle, FrameWalls, LoadFrame};
+use crate::radii::RadiusDistribution;
+use hfdem_core::{
+    DVec2, Material, ParticleShape, ParticleSpec, Pipeline, Stage, State, TimeStepControl,
+    BOND_THICKNESS_M,
+};
+use hfdem_particles::{Leapfrog, LinearContact, LinearContactParams};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+/// Genesis parameters of a rectangular specimen (SI units). Disk specimens (Brazilian tests)
+/// are cut from a square packing by the test.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GenesisParams {
+    /// Box width `W`, m (> 4 R_max).
+    pub width_m: f64,
+    /// Box height `H`, m (> 4 R_max).
+    pub height_m: f64,
+    /// Radius distribution.
+    pub radii: RadiusDistribution,
+    /// Target porosity after expansion `n`, in [0.08, 0.5] (PFC2D rock: 0.16).
+    pub porosity: f64,
+    /// Isotropic stress installed by the servo walls, Pa (> 0; PFC: about 1 % of the UCS).
+    pub isotropic_stress_pa: f64,
+    /// Relative tolerance of the installed stress on each axis, in (0, 0.2].
+    pub stress_tolerance: f64,
+    /// Least number of particle contacts of a non-floater (0 to 6; PFC: 3).
+    pub min_contacts: u32,
+    /// Contact modulus `E_c` of genesis, Pa (> 0): particle `k_n = 2 E_c t`.
+    pub contact_modulus_pa: f64,
+    /// Particle density, kg/m^3 (> 0).
+    pub density_kg_m3: f64,
+    /// Seed of the radii and the positions.
+    pub seed: u64,
+}
+
+impl Default for GenesisParams {
+    fn default() -> Self {
+        Self {
+            width_m: 0.05,
+            height_m: 0.1,
+            radii: RadiusDistribution::default(),
+            porosity: 0.16,
+            isotropic_stress_pa: 0.1e6,
+            stress_tolerance: 0.01,
+            min_contacts: 3,
+            contact_modulus_pa: 7e9,
+            density_kg_m3: 2630.0,
+            seed: 1,
+        }
+    }
+}
+
+/// Errors of genesis.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum GenesisError {
+    /// A parameter is outside its valid range.
+    #[error("genesis.{field} = {value}, valid range {range}")]
+    Parameter {
+        /// Field name.
+        field: &'static str,
+        /// The value given.
+        value: f64,
+        /// Valid range.
+        range: String,
+    },
+    /// The particles could not be placed at half size.
+    #[error("genesis could not place particle {index} of {count} without overlap after {attempts} attempts; raise genesis.porosity or enlarge the box")]
+    Placement {
+        /// Index of the particle that found no room.
+        index: usize,
+        /// Particles to place.
+        count: usize,
+        /// Attempts made.
+        attempts: usize,
+    },
+    /// The dynamics failed (an unstable run).
+    #[error("genesis, {phase}: {message}")]
+    Dynamics {
+        /// Which phase.
+        phase: &'static str,
+        /// The pipeline's diagnostic.
+        message: String,
+    },
+    /// The servo did not reach the isotropic stress.
+    #[error("genesis, servo: the stress did not settle at {target_pa:.4e} Pa within {steps} steps (last sigma_x = {sx:.4e}, sigma_y = {sy:.4e} Pa); raise genesis.stress_tolerance or lower genesis.isotropic_stress_pa")]
+    Servo {
+        /// Target stress.
+        target_pa: f64,
+        /// Steps run.
+        steps: u64,
+        /// Last x stress.
+        sx: f64,
+        /// Last y stress.
+        sy: f64,
+    },
+}
+
+/// One disk of a packing.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PackedDisk {
+    /// Centre x, m.
+    pub x: f64,
+    /// Centre y, m.
+    pub y: f64,
+    /// Radius, m.
+    pub r: f64,
+}
+
+/// A packed specimen: the disks under the installed isotropic stress and the box that held them.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Packing {
+    /// Lower-left corner of the box (the inner faces of the left and bottom walls), m.
+    pub box_low_m: DVec2,
+    /// Box size at the end of genesis, m.
+    pub box_size_m: DVec2,
+    /// Porosity of the box, `1 - sum(pi r^2) / (W H)`.
+    pub porosity: f64,
+    /// Stress on the x and y walls at the end, Pa.
+    pub stress_pa: DVec2,
+    /// Particles left with fewer than `min_contacts` contacts.
+    pub floaters: usize,
+    /// Mechanical steps genesis took.
+    pub steps: u64,
+    /// The disks.
+    pub disks: Vec<PackedDisk>,
+}
+
+impl Packing {
+    /// Adds the disks to `state` (at rest, material `material`, density `density_kg_m3`);
+    /// returns the index of the first.
+    pub fn push_into(&self, state: &mut State, material: u16, density_kg_m3: f64) -> usize {
+        let first = state.particles.len();
+        state.particles.reserve(self.disks.len());
+        for d in &self.disks {
+            state.particles.push(
+                ParticleSpec {
+                    position: DVec2::new(d.x, d.y),
+                    velocity: DVec2::ZERO,
+                    spin: 0.0,
+                    radius_m: d.r,
+                    material,
+                    shape: ParticleShape::Disk,
+                    fixed: false,
+                },
+                density_kg_m3,
+            );
+        }
+        first
+    }
+
+    /// Smallest radius of the disks, m.
+    pub fn min_radius_m(&self) -> f64 {
+        self.disks.iter().map(|d| d.r).fold(f64::INFINITY, f64::min)
+    }
+}
+
+/// Phases reported to the progress callback of [`generate`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GenesisPhase {
+    /// Radius expansion.
+    Expand,
+    /// Isotropic stress installation.
+    Servo,
+    /// Floater elimination.
+    Floaters,
+}
+
+fn param(field: &'static str, value: f64, ok: bool, range: &str) -> Result<(), GenesisError> {
+    if ok {
+        Ok(())
+    } else {
+        Err(GenesisError::Parameter {
+            field,
+            value,
+            range: range.to_string(),
+        })
+    }
+}
+
+impl GenesisParams {
+    /// Checks every field against its valid range.
+    pub fn validate(&self) -> Result<(), GenesisError> {
+        let r = &self.radii;
+        param(
+            "radii.min_radius_m",
+            r.min_radius_m,
+            r.min_radius_m > 0.0 && r.min_radius_m.is_finite(),
+            "> 0 m",
+        )?;
+        param(
+            "radii.radius_ratio",
+            r.radius_ratio,
+            (1.0..=10.0).contains(&r.radius_ratio),
+            "[1, 10]",
+        )?;
+        let min_side = 4.0 * r.max_radius_m();
+        let side = format!("> 4 R_max = {min_side:.4e} m");
+        param(
+            "width_m",
+            self.width_m,
+            self.width_m > min_side && self.width_m.is_finite(),
+            &side,
+        )?;
+        param(
+            "height_m",
+            self.height_m,
+            self.height_m > min_side && self.height_m.is_finite(),
+            &side,
+        )?;
+        param(
+            "porosity",
+            self.porosity,
+            (0.08..=0.5).contains(&self.porosity),
+            "[0.08, 0.5]",
+        )?;
+        param(
+            "isotropic_stress_pa",
+            self.isotropic_stress_pa,
+            self.isotropic_stress_pa > 0.0 && self.isotropic_stress_pa.is_finite(),
+            "> 0 Pa",
+        )?;
+        param(
+            "stress_tolerance",
+            self.stress_tolerance,
+            self.stress_tolerance > 0.0 && self.stress_tolerance <= 0.2,
+            "(0, 0.2]",
+        )?;
+        param(
+            "min_contacts",
+            self.min_contacts as f64,
+            self.min_contacts <= 6,
+            "0 to 6",
+        )?;
+        param(
+            "contact_modulus_pa",
+            self.contact_modulus_pa,
+            self.contact_modulus_pa > 0.0 && self.contact_modulus_pa.is_finite(),
+            "> 0 Pa",
+        )?;
+        param(
+            "density_kg_m3",
+            self.density_kg_m3,
+            self.density_kg_m3 > 0.0 && self.density_kg_m3.is_finite(),
+            "> 0 kg/m^3",
+        )?;
+        Ok(())
+    }
+
+    /// The particle material of genesis (no friction).
+    pub fn material(&self) -> Material {
+        let kn = 2.0 * self.contact_modulus_pa * BOND_THICKNESS_M;
+        Material {
+            density_kg_m3: self.density_kg_m3,
+            normal_stiffness_n_m: kn,
+            shear_stiffness_n_m: kn / 2.5,
+            friction: 0.0,
+        }
+    }
+}
+
+/// Radii at full size, drawn until their area reaches `(1 - n) W H`, largest first.
+fn draw_radii(p: &GenesisParams, rng: &mut ChaCha8Rng) -> Vec<f64> {
+    let target = (1.0 - p.porosity) * p.width_m * p.height_m;
+    let mut radii = Vec::new();
+    let mut area = 0.0;
+    while area < target {
+        let r = p.radii.sample(rng);
+        area += std::f64::consts::PI * r * r;
+        radii.push(r);
+    }
+    radii.sort_by(|a, b| b.total_cmp(a));
+    radii
+}
+
+/// Random sequential placement at `scale` of the full radii without overlap.
+fn place(
+    p: &GenesisParams,
+    radii: &[f64],
+    scale: f64,
+    rng: &mut ChaCha8Rng,
+) -> Result<Vec<DVec2>, GenesisError> {
+    let cell = 2.0 * scale * p.radii.max_radius_m();
+    let nx = ((p.width_m / cell).ceil() as usize).max(1);
+    let ny = ((p.height_m / cell).ceil() as usize).max(1);
+    let mut grid: Vec<Vec<u32>> = vec![Vec::new(); nx * ny];
+    let mut pos: Vec<DVec2> = Vec::with_capacity(radii.len());
+    let attempts = 20_000;
+    for (k, &r0) in radii.iter().enumerate() {
+        let r = scale * r0;
+        let mut placed = false;
+        for _ in 0..attempts {
+            let c = DVec2::new(
+                rng.random_range(r..p.width_m - r),
+                rng.random_range(r..p.height_m - r),
+            );
+            let (cx, cy) = (
+                ((c.x / cell) as usize).min(nx - 1),
+                ((c.y / cell) as usize).min(ny - 1),
+            );
+            let mut free = true;
+            'cells: for gy in cy.saturating_sub(1)..=(cy + 1).min(ny - 1) {
+                for gx in cx.saturating_sub(1)..=(cx + 1).min(nx - 1) {
+                    for &q in &grid[gy * nx + gx] {
+                        let q = q as usize;
+                        if pos[q].distance(c) < r + scale * radii[q] {
+                            free = false;
+                            break 'cells;
+                        }
+                    }
+                }
+            }
+            if free {
+                grid[cy * nx + cx].push(k as u32);
+                pos.push(c);
+                placed = true;
+                break;
+            }
+        }
+        if !placed {
+            return Err(GenesisError::Placement {
+                index: k,
+                count: radii.len(),
+                attempts,
+            });
+        }
+    }
+    Ok(pos)
+}
+
+/// Mean net force on the free particles over the mean contact force (PFC's "mean unbalanced
+/// force ratio"); 0 when nothing touches. Read after a step (the forces of that step).
+pub fn unbalanced_force_ratio(state: &State) -> f64 {
+    let p = &state.particles;
+    let c = &state.contacts;
+    let (mut fc, mut nc) = (0.0, 0usize);
+    for k in 0..c.len() {
+        if c.overlap_m[k] > 0.0 {
+            fc += c.force_on_j_n[k].length();
+            nc += 1;
+        }
+    }
+    if nc == 0 {
+        return 0.0;
+    }
+    let (mut fp, mut np) = (0.0, 0usize);
+    for i in 0..p.len() {
+        if p.inv_mass[i] > 0.0 {
+            fp += p.force[i].length();
+            np += 1;
+        }
+    }
+    (fp / np.max(1) as f64) / (fc / nc as f64)
+}
+
+/// Particle-particle contacts (overlapping pairs) of each particle, from the contact list.
+pub fn contact_counts(state: &State) -> Vec<u32> {
+    let mut n = vec![0u32; state.particles.len()];
+    let c = &state.contacts;
+    for k in 0..c.len() {
+        if c.overlap_m[k] > 0.0 {
+            n[c.i[k] as usize] += 1;
+            n[c.j[k] as usize] += 1;
+        }
+    }
+    n
+}
+
+struct Run {
+    state: State,
+    walls: FrameWalls,
+    handle: FrameHandle,
+    steps: u64,
+    skin_m: f64,
+    local_damping: f64,
+}
+
+impl Run {
+    fn pipeline(&mut self, phase: &'static str) -> Result<Pipeline, GenesisError> {
+        let stages: Vec<Box<dyn Stage>> = vec![
+            Box::new(LinearContact::new(LinearContactParams {
+                skin_m: self.skin_m,
+                ..Default::default()
+            })),
+            Box::new(Leapfrog {
+                local_damping: self.local_damping,
+                ..Leapfrog::default()
+            }),
+            Box::new(LoadFrame::new(self.walls, DVec2::ZERO).with_handle(self.handle.clone())),
+        ];
+        let control = TimeStepControl::Auto {
+            safety_factor: 0.5,
+            every_steps: 50,
+        };
+        Pipeline::build(stages, control, &mut self.state).map_err(|e| GenesisError::Dynamics {
+            phase,
+            message: e.to_string(),
+        })
+    }
+
+    fn steps(
+        &mut self,
+        pipe: &mut Pipeline,
+        n: u64,
+        phase: &'static str,
+    ) -> Result<(), GenesisError> {
+        pipe.run_steps(&mut self.state, n)
+            .map_err(|e| GenesisError::Dynamics {
+                phase,
+                message: e.to_string(),
+            })?;
+        self.steps += n;
+        Ok(())
+    }
+
+    /// Runs in blocks until the unbalanced force ratio is below `ratio` (at least `min` steps,
+    /// at most `max`).
+    fn relax(
+        &mut self,
+        pipe: &mut Pipeline,
+        ratio: f64,
+        min: u64,
+        max: u64,
+        phase: &'static str,
+    ) -> Result<(), GenesisError> {
+        let block = 100;
+        let mut done = 0;
+        while done < max {
+            self.steps(pipe, block, phase)?;
+            done += block;
+            if done >= min && unbalanced_force_ratio(&self.state) < ratio {
+                break;
+            }
+        }
+        Ok(())
+    }
+
+    /// Servo to the isotropic stress until both axes are within tolerance and the assembly is
+    /// in equilibrium.
+    fn servo(
+        &mut self,
+        pipe: &mut Pipeline,
+        p: &GenesisParams,
+        max: u64,
+    ) -> Result<(), GenesisError> {
+        // at most 0.2 % of the smallest radius per step at the walls
+        let max_rate = 0.004 * p.radii.min_radius_m
+            / (self.state.clock.dt_s.max(1e-300) * p.width_m.max(p.height_m));
+        let target = p.isotropic_stress_pa;
+        for axis in 0..2 {
+            self.handle.set(
+                axis,
+                AxisControl::ServoMean {
+                    stress_pa: target,
+                    max_strain_rate_1_s: max_rate,
+                },
+            );
+        }
+        let block = 50;
+        let mut done = 0;
+        let mut calm = 0;
+        loop {
+            // the block's mean stress: one step's reading rattles with the particles
+            let mut s = DVec2::ZERO;
+            for _ in 0..block {
+                self.steps(pipe, 1, "servo")?;
+                s += read_frame(&self.state, &self.walls, DVec2::ZERO).stress_pa;
+            }
+            s /= block as f64;
+            done += block;
+            let ok = (0.5 * (s.x + s.y) / target - 1.0).abs() < p.stress_tolerance
+                && unbalanced_force_ratio(&self.state) < 1e-2;
+            calm = if ok { calm + 1 } else { 0 };
+            // settled: in tolerance at four checks in a row
+            if calm >= 4 {
+                break;
+            }
+            if done >= max {
+                return Err(GenesisError::Servo {
+                    target_pa: target,
+                    steps: done,
+                    sx: s.x,
+                    sy: s.y,
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Runs genesis (see the module docs). `progress(phase, fraction)` is called as it goes.
+pub fn generate(
+    p: &GenesisParams,
+    mut progress: impl FnMut(GenesisPhase, f64),
+) -> Result<Packing, GenesisError> {
+    p.validate()?;
+    let mut rng = ChaCha8Rng::seed_from_u64(p.seed);
+    let radii = draw_radii(p, &mut rng);
+    let start_scale = 0.5;
+    let pos = place(p, &radii, start_scale, &mut rng)?;
+    let mut state = State::new(vec![p.material(), p.material()]);
+    state.gravity_m_s2 = DVec2::ZERO;
+    for (c, &r) in pos.iter().zip(&radii) {
+        state.particles.push(
+            ParticleSpec {
+                position: *c,
+                velocity: DVec2::ZERO,
+                spin: 0.0,
+                radius_m: start_scale * r,
+                material: 0,
+                shape: ParticleShape::Disk,
+                fixed: false,
+            },
+            p.density_kg_m3,
+        );
+    }
+    let walls = FrameWalls::add_box(
+        &mut state,
+        DVec2::ZERO,
+        DVec2::new(p.width_m, p.height_m),
+        0.25 * p.width_m.max(p.height_m),
+        1,
+    );
+    let mut run = Run {
+        state,
+        walls,
+        handle: FrameHandle::default(),
+        steps: 0,
+        skin_m: 0.2 * p.radii.min_radius_m,
+        local_damping: 0.7,
+    };
+    // 2. expansion, in 12 geometric steps
+    let increments = 12;
+    for k in 1..=increments {
+        let s = start_scale * (1.0 / start_scale).powf(k as f64 / increments as f64);
+        for (i, &r) in radii.iter().enumerate() {
+            run.state.particles.set_radius(i, s * r, p.density_kg_m3);
+        }
+        let mut pipe = run.pipeline("expansion")?;
+        run.relax(&mut pipe, 1e-2, 200, 4000, "expansion")?;
+        progress(GenesisPhase::Expand, k as f64 / increments as f64);
+    }
+    // 3. isotropic stress
+    let mut pipe = run.pipeline("servo")?;
+    run.servo(&mut pipe, p, 200_000)?;
+    progress(GenesisPhase::Servo, 1.0);
+    // 4. floater elimination
+    let mut grown: Vec<f64> = radii.clone();
+    let rounds = 25;
+    // the walls stand still while floaters grow (the servo brings the stress back afterwards)
+    run.handle.set(0, AxisControl::Hold);
+    run.handle.set(1, AxisControl::Hold);
+    for round in 0..rounds {
+        let counts = contact_counts(&run.state);
+        let mut changed = false;
+        for i in 0..grown.len() {
+            if counts[i] < p.min_contacts && grown[i] < 1.5 * radii[i] {
+                grown[i] = (grown[i] * 1.02).min(1.5 * radii[i]);
+                run.state.particles.set_radius(i, grown[i], p.density_kg_m3);
+                changed = true;
+            }
+        }
+        if !changed {
+            break;
+        }
+        let mut pipe = run.pipeline("floater elimination")?;
+        run.relax(&mut pipe, 1e-2, 200, 2000, "floater elimination")?;
+        progress(GenesisPhase::Floaters, (round + 1) as f64 / rounds as f64);
+    }
+    let mut pipe = run.pipeline("servo")?;
+    run.servo(&mut pipe, p, 200_000)?;
+    progress(GenesisPhase::Floaters, 1.0);
+    let counts = contact_counts(&run.state);
+    let floaters = counts.iter().filter(|&&c| c < p.min_contacts).count();
+    let reading = read_frame(&run.state, &run.walls, DVec2::ZERO);
+    let st = &run.state;
+    let left = st.walls.list[walls.x.unwrap().low as usize].feature(0).0.x;
+    let bottom = st.walls.list[walls.y.unwrap().low as usize].feature(0).0.y;
+    let area: f64 = st
+        .particles
+        .radius
+        .iter()
+        .map(|r| std::f64::consts::PI * r * r)
+        .sum();
+    let size = reading.size_m;
+    Ok(Packing {
+        box_low_m: DVec2::new(left, bottom),
+        box_size_m: size,
+        porosity: 1.0 - area / (size.x * size.y),
+        stress_pa: reading.stress_pa,
+        floaters,
+        steps: run.steps,
+        disks: (0..st.particles.len())
+            .map(|i| PackedDisk {
+                x: st.particles.position[i].x,
+                y: st.particles.position[i].y,
+                r: st.particles.radius[i],
+            })
+            .collect(),
+    })
+}
