@@ -2,6 +2,7 @@
 //! pictures of recorded runs, benchmarks).
 
 mod bench;
+mod calibrate;
 
 use clap::{Parser, Subcommand};
 use hfdem_scenario::{ConvergenceReport, CurveStyle, Figure, RunSummary, ScenarioError, Series};
@@ -41,6 +42,9 @@ enum Cmd {
     /// error of each metric against wall time (convergence.csv, convergence.png) and the observed
     /// order of convergence between levels.
     Converge(ConvergeArgs),
+    /// Find the bond micro-parameters that reproduce target macro properties (E, sigma_t, UCS)
+    /// by running the ucs and direct-tension cases; writes the calibrated rock as RON.
+    Calibrate(calibrate::CalibrateArgs),
     /// Render one frame of a recorded run as a PNG: particles at true scale coloured by a field,
     /// walls, a colour bar.
     Replay(ReplayArgs),
@@ -156,6 +160,10 @@ fn main() -> ExitCode {
         Cmd::Inspect { file } => inspect(&file),
         Cmd::Converge(args) => converge(args),
         Cmd::Replay(args) => replay(args),
+        Cmd::Calibrate(args) => {
+            let dir = scenario_dir(args_scenarios(&args));
+            calibrate::run(args, dir)
+        }
         Cmd::Bench(args) => match bench::run(args) {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => {
@@ -164,6 +172,10 @@ fn main() -> ExitCode {
             }
         },
     }
+}
+
+fn args_scenarios(a: &calibrate::CalibrateArgs) -> Option<PathBuf> {
+    a.scenarios_dir()
 }
 
 fn fail(e: &ScenarioError) -> ExitCode {
@@ -266,6 +278,14 @@ fn run(args: RunArgs) -> ExitCode {
                 return ExitCode::from(2);
             }
         }
+    }
+    for file in &summary.files {
+        let path = out.join(&file.name);
+        if let Err(e) = std::fs::write(&path, &file.text) {
+            eprintln!("error: cannot write {}: {e}", path.display());
+            return ExitCode::from(2);
+        }
+        println!("file: {}", path.display());
     }
     if let Some(r) = &args.record {
         println!("recording: {}", r.display());

@@ -1,7 +1,9 @@
 //! The scenario file format (RON). Every field has a unit in its name where it has one; the
 //! valid ranges are checked by [`Scenario::validate`]. See `docs/scenario-format.md`.
 
+use hfdem_bonds::ParallelBondParams;
 use hfdem_core::{DVec2, Material, ParticleShape};
+use hfdem_specimen::GenesisParams;
 use serde::{Deserialize, Serialize};
 
 /// A scenario: the common physics settings plus the case-specific set-up.
@@ -141,6 +143,14 @@ pub enum Setup {
     RestitutionWet(RestitutionWet),
     /// Two spheres colliding head on in a viscous fluid; e against the binary Stokes number.
     TwoSphereCollision(TwoSphereCollision),
+    /// A bonded specimen pulled apart by its grips: the direct tensile strength.
+    DirectTension(DirectTension),
+    /// A bonded specimen compressed between platens: UCS, Young's modulus, Poisson's ratio.
+    Ucs(Ucs),
+    /// Confined compression at several confinements: peak strengths and Mohr-Coulomb fit.
+    Biaxial(Biaxial),
+    /// A bonded disk split between platens: Brazilian strength, size effect, toughness.
+    Brazilian(Brazilian),
 }
 
 impl Setup {
@@ -153,6 +163,10 @@ impl Setup {
             Setup::RoughWallSlide(_) => "RoughWallSlide",
             Setup::RestitutionWet(_) => "RestitutionWet",
             Setup::TwoSphereCollision(_) => "TwoSphereCollision",
+            Setup::DirectTension(_) => "DirectTension",
+            Setup::Ucs(_) => "Ucs",
+            Setup::Biaxial(_) => "Biaxial",
+            Setup::Brazilian(_) => "Brazilian",
         }
     }
 }
@@ -337,6 +351,152 @@ pub struct TwoSphereCollision {
     pub collapse_tolerance: f64,
 }
 
+/// The synthetic rock of the lab cases: particle contacts (PFC2D contact modulus) and parallel
+/// bonds. The defaults are the thesis's granite (Table 2); the contact modulus, which the table
+/// does not give, is taken equal to the bond modulus (as in Potyondy & Cundall 2004, where
+/// `E_c = E_b`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Rock {
+    /// Contact modulus `E_c`, Pa (> 0): particle normal stiffness `k_n = 2 E_c t`.
+    pub contact_modulus_pa: f64,
+    /// Contact stiffness ratio `k_n / k_s` (> 0).
+    pub contact_stiffness_ratio: f64,
+    /// Particle friction coefficient (>= 0).
+    pub friction: f64,
+    /// Particle density, kg/m^3 (> 0).
+    pub density_kg_m3: f64,
+    /// The parallel bonds.
+    pub bonds: ParallelBondParams,
+    /// Pairs with a surface gap up to this fraction of the smallest radius are bonded, in
+    /// [0, 0.5].
+    pub bond_gap_ratio: f64,
+    /// PFC local damping of the tests, in [0, 1) (0.7 for quasi-static tests).
+    pub local_damping: f64,
+}
+
+impl Default for Rock {
+    fn default() -> Self {
+        Self {
+            contact_modulus_pa: 7e9,
+            contact_stiffness_ratio: 2.5,
+            friction: 0.5,
+            density_kg_m3: 2630.0,
+            bonds: ParallelBondParams::default(),
+            bond_gap_ratio: 1e-3,
+            local_damping: 0.7,
+        }
+    }
+}
+
+/// The specimens of a lab case: one genesis per seed, each packing kept in its file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LabSpecimens {
+    /// Genesis parameters (its `seed` is replaced by each of `seeds`; for a Brazilian test the
+    /// box is a square of side D, see the case).
+    pub genesis: GenesisParams,
+    /// Specimen file of each seed, relative to the scenario file's directory; `{seed}` is
+    /// replaced by the seed (and `{d}` by the disk diameter in mm for the Brazilian case). A run
+    /// loads the file when it exists (checking that it was made with this genesis) and writes it
+    /// after genesis when not.
+    pub file: String,
+    /// Seeds, one specimen each (at least one): the macro properties are reported as mean and
+    /// scatter over them.
+    pub seeds: Vec<u64>,
+}
+
+/// `direct-tension` parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DirectTension {
+    /// The rock.
+    #[serde(default)]
+    pub rock: Rock,
+    /// A RON file holding the rock (e.g. written by `cargo xtask calibrate`), relative to the
+    /// scenario file's directory; when set it replaces `rock`.
+    #[serde(default)]
+    pub rock_file: Option<String>,
+    /// The specimens.
+    pub specimen: LabSpecimens,
+    /// Axial strain rate of the grips, 1/s (> 0).
+    pub strain_rate_1_s: f64,
+    /// Depth of each grip (the particles within it of the top and bottom faces), in units of
+    /// the largest radius (> 0).
+    pub grip_depth_radii: f64,
+    /// The reference ratio `sigma_t / sigma_c` (the thesis: 4.37 MPa from 10 MPa, 0.437).
+    pub reference_ratio: f64,
+    /// Relative tolerance of the mean ratio against the reference (> 0).
+    pub tolerance: f64,
+}
+
+/// `ucs` parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Ucs {
+    /// The rock.
+    #[serde(default)]
+    pub rock: Rock,
+    /// A RON file holding the rock (e.g. written by `cargo xtask calibrate`), relative to the
+    /// scenario file's directory; when set it replaces `rock`.
+    #[serde(default)]
+    pub rock_file: Option<String>,
+    /// The specimens.
+    pub specimen: LabSpecimens,
+    /// Axial strain rate of the platens, 1/s (> 0).
+    pub strain_rate_1_s: f64,
+    /// Also pull each specimen apart (`direct-tension` with the grips below) and report
+    /// `UCS / sigma_t`.
+    pub with_tension: bool,
+    /// Grip depth of that tension test, largest radii (> 0).
+    pub grip_depth_radii: f64,
+    /// The 2D parallel-bond range of `UCS / sigma_t` (PHYSICS.md: about 4-8), (low, high).
+    pub ucs_over_tension_range: (f64, f64),
+}
+
+/// `biaxial` parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Biaxial {
+    /// The rock.
+    #[serde(default)]
+    pub rock: Rock,
+    /// A RON file holding the rock (e.g. written by `cargo xtask calibrate`), relative to the
+    /// scenario file's directory; when set it replaces `rock`.
+    #[serde(default)]
+    pub rock_file: Option<String>,
+    /// The specimens.
+    pub specimen: LabSpecimens,
+    /// Axial strain rate of the platens, 1/s (> 0).
+    pub strain_rate_1_s: f64,
+    /// Confining stresses, Pa (at least two, each > 0).
+    pub confinements_pa: Vec<f64>,
+}
+
+/// `brazilian` parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Brazilian {
+    /// The rock.
+    #[serde(default)]
+    pub rock: Rock,
+    /// A RON file holding the rock (e.g. written by `cargo xtask calibrate`), relative to the
+    /// scenario file's directory; when set it replaces `rock`.
+    #[serde(default)]
+    pub rock_file: Option<String>,
+    /// The specimens (the genesis box is replaced by a square of each diameter).
+    pub specimen: LabSpecimens,
+    /// Disk diameters D, m (each > 8 R_max); the size effect is fitted over D / R_mean.
+    pub diameters_m: Vec<f64>,
+    /// Platen closing rate over the diameter, 1/s (> 0).
+    pub strain_rate_1_s: f64,
+    /// Young's modulus for `K_Ic = sqrt(E G_c)`, Pa (the `ucs` case's E of the same rock;
+    /// null: K_Ic is not reported).
+    pub young_modulus_pa: Option<f64>,
+    /// Reference exponent of the size effect `sigma_B ~ (D/R)^b` (the thesis's fit: -0.54).
+    pub reference_size_exponent: f64,
+}
+
 fn default_true() -> bool {
     true
 }
@@ -378,6 +538,74 @@ impl Check<'_> {
 
 /// The fluid fields of the immersed cases: a finite density >= 0, and a sphere when the drag
 /// (a sphere's law) is on.
+/// The rock, genesis and seeds of a lab case.
+fn lab_checks(c: &mut Check, rock: &Rock, sp: &LabSpecimens) {
+    c.positive(
+        "setup.rock.contact_modulus_pa",
+        rock.contact_modulus_pa,
+        " Pa",
+    );
+    c.positive(
+        "setup.rock.contact_stiffness_ratio",
+        rock.contact_stiffness_ratio,
+        "",
+    );
+    c.range(
+        "setup.rock.friction",
+        rock.friction,
+        rock.friction >= 0.0,
+        ">= 0",
+    );
+    c.positive("setup.rock.density_kg_m3", rock.density_kg_m3, " kg/m^3");
+    c.range(
+        "setup.rock.bond_gap_ratio",
+        rock.bond_gap_ratio,
+        (0.0..=0.5).contains(&rock.bond_gap_ratio),
+        "[0, 0.5]",
+    );
+    c.unit_interval("setup.rock.local_damping", rock.local_damping);
+    if let Err(hfdem_bonds::BondError::Parameter { name, value, range }) = rock.bonds.validate() {
+        c.0.push(FieldError {
+            path: format!("setup.rock.bonds.{name}"),
+            value: format!("{value}"),
+            valid: range.into(),
+        });
+    }
+    if let Err(hfdem_specimen::GenesisError::Parameter {
+        field,
+        value,
+        range,
+    }) = sp.genesis.validate()
+    {
+        c.0.push(FieldError {
+            path: format!("setup.specimen.genesis.{field}"),
+            value: format!("{value}"),
+            valid: range,
+        });
+    }
+    if sp.seeds.is_empty() {
+        c.0.push(FieldError {
+            path: "setup.specimen.seeds".into(),
+            value: "[]".into(),
+            valid: "at least one seed".into(),
+        });
+    }
+    if sp.file.trim().is_empty() {
+        c.0.push(FieldError {
+            path: "setup.specimen.file".into(),
+            value: "\"\"".into(),
+            valid: "a file path, e.g. \"specimens/ucs-{seed}.json\"".into(),
+        });
+    }
+    if sp.seeds.len() > 1 && !sp.file.contains("{seed}") {
+        c.0.push(FieldError {
+            path: "setup.specimen.file".into(),
+            value: format!("{:?}", sp.file),
+            valid: "a path with {seed} when there are several seeds".into(),
+        });
+    }
+}
+
 fn fluid_checks(c: &mut Check, fluid_drag: bool, rho_f: f64, shape: ParticleShape) {
     c.range(
         "setup.fluid_density_kg_m3",
@@ -698,6 +926,69 @@ impl Scenario {
                 fluid_checks(&mut c, s.fluid_drag, s.fluid_density_kg_m3, s.shape);
                 c.positive("setup.theory_tolerance", s.theory_tolerance, "");
                 c.positive("setup.collapse_tolerance", s.collapse_tolerance, "");
+            }
+            Setup::DirectTension(s) => {
+                lab_checks(&mut c, &s.rock, &s.specimen);
+                c.positive("setup.strain_rate_1_s", s.strain_rate_1_s, " 1/s");
+                c.positive("setup.grip_depth_radii", s.grip_depth_radii, "");
+                c.positive("setup.reference_ratio", s.reference_ratio, "");
+                c.positive("setup.tolerance", s.tolerance, "");
+            }
+            Setup::Ucs(s) => {
+                lab_checks(&mut c, &s.rock, &s.specimen);
+                c.positive("setup.strain_rate_1_s", s.strain_rate_1_s, " 1/s");
+                c.positive("setup.grip_depth_radii", s.grip_depth_radii, "");
+                let (a, b) = s.ucs_over_tension_range;
+                c.range(
+                    "setup.ucs_over_tension_range",
+                    a,
+                    a > 0.0 && b >= a,
+                    "0 < low <= high",
+                );
+            }
+            Setup::Biaxial(s) => {
+                lab_checks(&mut c, &s.rock, &s.specimen);
+                c.positive("setup.strain_rate_1_s", s.strain_rate_1_s, " 1/s");
+                if s.confinements_pa.len() < 2 {
+                    c.0.push(FieldError {
+                        path: "setup.confinements_pa".into(),
+                        value: format!("{} values", s.confinements_pa.len()),
+                        valid: "at least two confinements (the Mohr-Coulomb fit needs them)".into(),
+                    });
+                }
+                for (k, &p) in s.confinements_pa.iter().enumerate() {
+                    c.positive(&format!("setup.confinements_pa[{k}]"), p, " Pa");
+                }
+            }
+            Setup::Brazilian(s) => {
+                lab_checks(&mut c, &s.rock, &s.specimen);
+                c.positive("setup.strain_rate_1_s", s.strain_rate_1_s, " 1/s");
+                let rmax = s.specimen.genesis.radii.max_radius_m();
+                if s.diameters_m.is_empty() {
+                    c.0.push(FieldError {
+                        path: "setup.diameters_m".into(),
+                        value: "[]".into(),
+                        valid: "at least one diameter".into(),
+                    });
+                }
+                for (k, &d) in s.diameters_m.iter().enumerate() {
+                    c.range(
+                        &format!("setup.diameters_m[{k}]"),
+                        d,
+                        d > 8.0 * rmax,
+                        &format!("> 8 R_max = {:.4e} m", 8.0 * rmax),
+                    );
+                }
+                if s.diameters_m.len() > 1 && !s.specimen.file.contains("{d}") {
+                    c.0.push(FieldError {
+                        path: "setup.specimen.file".into(),
+                        value: format!("{:?}", s.specimen.file),
+                        valid: "a path with {d} when there are several diameters".into(),
+                    });
+                }
+                if let Some(e) = s.young_modulus_pa {
+                    c.positive("setup.young_modulus_pa", e, " Pa");
+                }
             }
         }
         errs

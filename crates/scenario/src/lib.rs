@@ -235,6 +235,9 @@ pub fn run_with(
         sc.record_every_steps = n;
     }
     let mut ctx = cases::CaseContext::new(progress);
+    if let Some(dir) = loaded.path.parent() {
+        ctx.base_dir = dir.to_path_buf();
+    }
     if let Some(i) = &opts.interrupt {
         ctx.interrupt = i.clone();
     }
@@ -279,6 +282,7 @@ pub fn run_with(
         metrics: outcome.metrics,
         series: outcome.series,
         figures: outcome.figures,
+        files: outcome.files,
     };
     close(Some(&summary))?;
     Ok(summary)

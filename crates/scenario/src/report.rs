@@ -116,6 +116,17 @@ pub struct CaseOutcome {
     pub series: Vec<Series>,
     /// Plots of several curves the case declares (`cargo xtask run` writes each as CSV and PNG).
     pub figures: Vec<Figure>,
+    /// Other files for the run directory (e.g. `cracks.csv`).
+    pub files: Vec<OutputFile>,
+}
+
+/// A file a case hands to the runner for the run directory.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct OutputFile {
+    /// File name (no directory), e.g. `cracks.csv`.
+    pub name: String,
+    /// Its content.
+    pub text: String,
 }
 
 /// The largest number of points a case keeps in one series ([`subsample`]).
@@ -385,6 +396,9 @@ pub struct RunSummary {
     /// file).
     #[serde(skip)]
     pub figures: Vec<Figure>,
+    /// The case's other files for the run directory (not in `summary.json`).
+    #[serde(skip)]
+    pub files: Vec<OutputFile>,
 }
 
 impl RunSummary {

@@ -124,6 +124,7 @@ pub fn run(
         ],
         series: vec![],
         figures: vec![],
+        files: vec![],
     };
     Ok(out)
 }

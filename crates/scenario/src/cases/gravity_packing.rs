@@ -158,6 +158,7 @@ pub fn run(
         .log_y()
         .subsampled(MAX_SERIES_POINTS)],
         figures: vec![],
+        files: vec![],
     })
 }
 

@@ -13,6 +13,7 @@ use std::sync::Arc;
 
 pub mod collision_pair;
 pub mod gravity_packing;
+pub mod lab;
 pub mod restitution_dry;
 pub mod restitution_wet;
 pub mod rough_wall_slide;
@@ -28,6 +29,9 @@ pub struct CaseContext<'a> {
     pub recorder: Option<SharedRecorder>,
     /// Set (by a Ctrl-C handler) to stop the run cleanly at the end of the current step.
     pub interrupt: Arc<AtomicBool>,
+    /// Directory that relative paths of the scenario (specimen files) are resolved against: the
+    /// scenario file's directory.
+    pub base_dir: std::path::PathBuf,
     runs: u32,
 }
 
@@ -38,6 +42,7 @@ impl<'a> CaseContext<'a> {
             progress,
             recorder: None,
             interrupt: Arc::new(AtomicBool::new(false)),
+            base_dir: std::path::PathBuf::from("."),
             runs: 0,
         }
     }
@@ -57,6 +62,10 @@ pub fn run(sc: &Scenario, ctx: &mut CaseContext) -> Result<CaseOutcome, Scenario
         Setup::RoughWallSlide(s) => rough_wall_slide::run(sc, s, ctx),
         Setup::RestitutionWet(s) => restitution_wet::run(sc, s, ctx),
         Setup::TwoSphereCollision(s) => two_sphere_collision::run(sc, s, ctx),
+        Setup::DirectTension(s) => lab::direct_tension::run(sc, s, ctx),
+        Setup::Ucs(s) => lab::ucs::run(sc, s, ctx),
+        Setup::Biaxial(s) => lab::biaxial::run(sc, s, ctx),
+        Setup::Brazilian(s) => lab::brazilian::run(sc, s, ctx),
     }
 }
 

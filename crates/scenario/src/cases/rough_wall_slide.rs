@@ -145,5 +145,6 @@ pub fn run(
             .subsampled(MAX_SERIES_POINTS),
         ],
         figures: vec![],
+        files: vec![],
     })
 }

@@ -1,0 +1,146 @@
+//! `biaxial`: confined compression at several confining stresses (side walls servo-controlled
+//! to `sigma_3`, platens closing at a constant rate): the peak axial stress `sigma_1` at each,
+//! and the Mohr-Coulomb envelope fitted to all peaks, `sigma_1 = C0 + q sigma_3` with
+//! `q = (1 + sin phi) / (1 - sin phi)` and cohesion `c = C0 (1 - sin phi) / (2 cos phi)`.
+
+use super::{
+    compression, curve_series, fit_line, genesis_for, mean_std, outcome_from, specimen,
+    specimen_path,
+};
+use crate::cases::CaseContext;
+use crate::error::ScenarioError;
+use crate::format::{Biaxial, Scenario};
+use crate::report::{CaseOutcome, CurveStyle, Figure, Metric, OutputFile};
+
+/// Mohr-Coulomb friction angle (degrees) and cohesion (Pa) from the fit `sigma_1 = c0 + q s3`.
+pub fn mohr_coulomb(c0: f64, q: f64) -> (f64, f64) {
+    let sin_phi = (q - 1.0) / (q + 1.0);
+    let phi = sin_phi.asin();
+    (phi.to_degrees(), c0 * (1.0 - sin_phi) / (2.0 * phi.cos()))
+}
+
+/// Runs the case.
+pub fn run(
+    sc: &Scenario,
+    s: &Biaxial,
+    ctx: &mut CaseContext,
+) -> Result<CaseOutcome, ScenarioError> {
+    let resolved = Biaxial {
+        rock: super::resolve_rock(&s.rock, &s.rock_file, ctx)?,
+        rock_file: None,
+        ..s.clone()
+    };
+    let s = &resolved;
+    let mut tests = Vec::new();
+    let mut points = Vec::new();
+    for &seed in &s.specimen.seeds {
+        let g = genesis_for(&s.specimen, seed);
+        let path = specimen_path(ctx, &s.specimen, seed, None);
+        for &s3 in &s.confinements_pa {
+            let sp = specimen(&s.rock, &g, &path, None, ctx)?;
+            let t = compression(sc, &s.rock, sp, Some(s3), s.strain_rate_1_s, ctx)?;
+            points.push((seed, s3, t.peak_pa));
+            tests.push(t);
+        }
+    }
+    let refs: Vec<_> = tests.iter().collect();
+    let mut out = outcome_from(&refs);
+    let n = s.specimen.seeds.len();
+    for &s3 in &s.confinements_pa {
+        let peaks: Vec<f64> = points.iter().filter(|p| p.1 == s3).map(|p| p.2).collect();
+        let (m, sd) = mean_std(&peaks);
+        out.metrics.push(Metric::info(
+            format!("peak sigma_1 at sigma_3 = {} MPa (mean)", s3 / 1e6),
+            "MPa",
+            m / 1e6,
+        ));
+        out.metrics.push(Metric::info(
+            format!(
+                "peak scatter at sigma_3 = {} MPa (std/mean, {n} seeds)",
+                s3 / 1e6
+            ),
+            "-",
+            sd / m,
+        ));
+    }
+    let x: Vec<f64> = points.iter().map(|p| p.1).collect();
+    let y: Vec<f64> = points.iter().map(|p| p.2).collect();
+    let (c0, q) = fit_line(&x, &y);
+    let (phi, c) = mohr_coulomb(c0, q);
+    out.metrics.push(Metric::info(
+        "Mohr-Coulomb friction angle (all seeds)",
+        "deg",
+        phi,
+    ));
+    out.metrics.push(Metric::info(
+        "Mohr-Coulomb cohesion (all seeds)",
+        "MPa",
+        c / 1e6,
+    ));
+    out.metrics.push(Metric::info(
+        "fitted unconfined strength C0",
+        "MPa",
+        c0 / 1e6,
+    ));
+    // scatter of the envelope: one fit per seed
+    let mut phis = Vec::new();
+    let mut cs = Vec::new();
+    for &seed in &s.specimen.seeds {
+        let xs: Vec<f64> = points.iter().filter(|p| p.0 == seed).map(|p| p.1).collect();
+        let ys: Vec<f64> = points.iter().filter(|p| p.0 == seed).map(|p| p.2).collect();
+        let (c0s, qs) = fit_line(&xs, &ys);
+        let (p, cc) = mohr_coulomb(c0s, qs);
+        phis.push(p);
+        cs.push(cc);
+    }
+    let (_, sphi) = mean_std(&phis);
+    let (mc, sc_) = mean_std(&cs);
+    out.metrics.push(Metric::info(
+        format!("friction angle std over seeds ({n})"),
+        "deg",
+        sphi,
+    ));
+    out.metrics.push(Metric::info(
+        format!("cohesion scatter (std/mean, {n} seeds)"),
+        "-",
+        sc_ / mc,
+    ));
+    let lo = x.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = x.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    out.figures.push(
+        Figure::new(
+            "mohr-coulomb",
+            "biaxial peaks and the Mohr-Coulomb fit",
+            ("sigma_3", "MPa"),
+            ("peak sigma_1", "MPa"),
+        )
+        .curve(
+            format!("fit: phi = {phi:.1} deg, c = {:.2} MPa", c / 1e6),
+            CurveStyle::Line,
+            vec![
+                (lo / 1e6, (c0 + q * lo) / 1e6),
+                (hi / 1e6, (c0 + q * hi) / 1e6),
+            ],
+        )
+        .curve(
+            "peaks (every seed)",
+            CurveStyle::Points,
+            points.iter().map(|p| (p.1 / 1e6, p.2 / 1e6)).collect(),
+        ),
+    );
+    let last = tests.len().min(s.confinements_pa.len()) - 1;
+    out.series.push(curve_series(
+        "biaxial-curve",
+        format!(
+            "biaxial, sigma_3 = {} MPa, seed {}",
+            s.confinements_pa[last] / 1e6,
+            s.specimen.seeds[0]
+        ),
+        &tests[last],
+    ));
+    out.files.push(OutputFile {
+        name: "cracks.csv".into(),
+        text: tests[last].cracks_csv.clone(),
+    });
+    Ok(out)
+}

@@ -1,0 +1,304 @@
+//! `brazilian`: a bonded disk cut from a square packing of side D, split between two smooth
+//! platens closing at a constant rate.
+//!
+//! - Brazilian strength `sigma_B = 2 P / (pi D t)` (thesis TA.1), `P` the peak platen force,
+//!   `t = 1 m`;
+//! - size effect: `sigma_B` against `D / R_mean` over the diameters, fitted as a power law
+//!   `sigma_B ~ (D/R)^b`, shown next to the thesis's fit `b = -0.54` (Appendix A, approximate);
+//! - fracture toughness from the energy released up to the peak (thesis Appendix A):
+//!   `G_c = d(U_t - U_s) / dA_c`, the slope of the boundary work `U_t` (platen force times
+//!   displacement, integrated) minus the stored strain energy `U_s` (bonds and particle
+//!   contacts) against the crack area `A_c` (the sum of the crack lengths, each the bond
+//!   diameter, times `t`: the thesis's `A_c = N_c D t` with `D` read as the crack length),
+//!   fitted from the first crack to the peak; `K_Ic = sqrt(E G_c)` with the `ucs` case's E.
+
+use super::{
+    bonded_stages, contact_energy_j, fit_line, genesis_for, mean_std, outcome_from, specimen,
+    specimen_path, LoadPoint, TestResult, SAMPLE_EVERY,
+};
+use crate::cases::{build, pipeline_error, CaseContext};
+use crate::error::ScenarioError;
+use crate::format::{Brazilian, Scenario};
+use crate::report::{CaseOutcome, CurveStyle, Figure, Metric, OutputFile};
+use hfdem_core::{DVec2, BOND_THICKNESS_M};
+use hfdem_specimen::{read_frame, AxisControl, FrameHandle, FrameWalls, GenesisParams, LoadFrame};
+
+/// One Brazilian test's figures.
+#[derive(Debug, Clone, Default)]
+pub struct BrazilianResult {
+    /// The test (curve: platen approach / D against the platen force per D t, Pa).
+    pub test: TestResult,
+    /// Peak platen force per unit thickness, N.
+    pub peak_force_n: f64,
+    /// `2 P / (pi D t)`, Pa.
+    pub sigma_b_pa: f64,
+    /// `G_c`, J/m^2 (NaN when fewer than 3 cracks before the peak).
+    pub g_c_j_m2: f64,
+    /// Mean radius of the disk's particles, m.
+    pub mean_radius_m: f64,
+}
+
+/// Runs one Brazilian test on a disk of diameter `d` cut from the packing of `g`.
+pub fn brazilian_test(
+    sc: &Scenario,
+    s: &Brazilian,
+    g: &GenesisParams,
+    path: &std::path::Path,
+    d: f64,
+    ctx: &mut CaseContext,
+) -> Result<BrazilianResult, ScenarioError> {
+    let centre = DVec2::splat(0.5 * d);
+    let keep = move |x: DVec2, r: f64| x.distance(centre) + r <= 0.5 * d;
+    let mut sp = specimen(&s.rock, g, path, Some(&keep), ctx)?;
+    let state = &mut sp.state;
+    let p = &state.particles;
+    let n = p.len();
+    let top = (0..n)
+        .map(|i| p.position[i].y + p.radius[i])
+        .fold(f64::NEG_INFINITY, f64::max);
+    let bottom = (0..n)
+        .map(|i| p.position[i].y - p.radius[i])
+        .fold(f64::INFINITY, f64::min);
+    let mean_r = p.radius.iter().sum::<f64>() / n as f64;
+    let walls = FrameWalls::add_platens(state, centre.x - d, centre.x + d, bottom, top, 1);
+    let handle = FrameHandle::default();
+    let size = DVec2::new(d, top - bottom);
+    let frame = LoadFrame::new(walls, size).with_handle(handle.clone());
+    let stages = bonded_stages(&s.rock, state, Some(frame));
+    let mut pipe = build(sc, state, stages, ctx)?;
+    // seat the platens at a small stress (P / D = 1 % of the bond tensile strength), so that
+    // the disk is held when the loading starts
+    let seat = 0.01 * s.rock.bonds.tensile_strength_pa;
+    let max_speed = 0.002
+        * state
+            .particles
+            .radius
+            .iter()
+            .copied()
+            .fold(f64::INFINITY, f64::min)
+        / state.clock.dt_s;
+    handle.set(
+        1,
+        AxisControl::Servo {
+            stress_pa: seat,
+            max_speed_m_s: max_speed,
+        },
+    );
+    let mut settled = 0;
+    for _ in 0..400 {
+        pipe.run_steps(state, 50).map_err(pipeline_error)?;
+        let r = read_frame(state, &walls, size).stress_pa.y;
+        settled = if (r / seat - 1.0).abs() < 0.05 {
+            settled + 1
+        } else {
+            0
+        };
+        if settled >= 3 {
+            break;
+        }
+    }
+    let speed = s.strain_rate_1_s * d;
+    handle.set(
+        1,
+        AxisControl::Close {
+            closing_speed_m_s: speed,
+        },
+    );
+    let h0 = read_frame(state, &walls, size).size_m.y;
+    let mut res = BrazilianResult {
+        mean_radius_m: mean_r,
+        ..Default::default()
+    };
+    let mut peak = f64::NEG_INFINITY;
+    let mut peak_at = 0.0;
+    let mut work = 0.0;
+    let mut last = (0.0, 0.0); // (approach, force)
+                               // (A_c, U_t - U_s) up to the peak
+    let mut energy: Vec<(f64, f64)> = Vec::new();
+    let u0 = state.stored_bond_energy_j() + contact_energy_j(state, &s.rock);
+    loop {
+        pipe.run_steps(state, SAMPLE_EVERY)
+            .map_err(pipeline_error)?;
+        let r = read_frame(state, &walls, size);
+        let approach = h0 - r.size_m.y;
+        let f = r.force_n.y;
+        // both platens do work: mean force times the total approach
+        work += 0.5 * (f + last.1) * (approach - last.0);
+        last = (approach, f);
+        let a_c: f64 =
+            state.cracks.all().iter().map(|c| c.length_m).sum::<f64>() * BOND_THICKNESS_M;
+        let u_s = state.stored_bond_energy_j() + contact_energy_j(state, &s.rock) - u0;
+        res.test.curve.push(LoadPoint {
+            axial_strain: approach / d,
+            axial_stress_pa: f / (d * BOND_THICKNESS_M),
+            lateral_strain: 0.0,
+            cracks: state.cracks.len() as u64,
+        });
+        if f > peak {
+            peak = f;
+            peak_at = approach;
+            if a_c > 0.0 {
+                energy.push((a_c, work - u_s));
+            }
+        }
+        ctx.progress((approach / (2.0 * peak_at.max(1e-4 * d))).min(1.0));
+        // failure is a fall of the force after cracking (a dip before any crack is the
+        // platens seating)
+        if (approach > 1.02 * peak_at
+            && f < super::POST_PEAK_FRACTION * peak
+            && !state.cracks.is_empty()
+            && peak > 3.0 * seat * d * BOND_THICKNESS_M)
+            || approach > super::MAX_STRAIN * d
+        {
+            break;
+        }
+    }
+    res.peak_force_n = peak;
+    res.sigma_b_pa = 2.0 * peak / (std::f64::consts::PI * d * BOND_THICKNESS_M);
+    res.g_c_j_m2 = if energy.len() >= 3 {
+        let x: Vec<f64> = energy.iter().map(|e| e.0).collect();
+        let y: Vec<f64> = energy.iter().map(|e| e.1).collect();
+        fit_line(&x, &y).1
+    } else {
+        f64::NAN
+    };
+    res.test.peak_pa = peak / (d * BOND_THICKNESS_M);
+    res.test.finish(state);
+    Ok(res)
+}
+
+/// Runs the case.
+pub fn run(
+    sc: &Scenario,
+    s: &Brazilian,
+    ctx: &mut CaseContext,
+) -> Result<CaseOutcome, ScenarioError> {
+    let resolved = Brazilian {
+        rock: super::resolve_rock(&s.rock, &s.rock_file, ctx)?,
+        rock_file: None,
+        ..s.clone()
+    };
+    let s = &resolved;
+    let mut all: Vec<(f64, u64, BrazilianResult)> = Vec::new();
+    for &d in &s.diameters_m {
+        for &seed in &s.specimen.seeds {
+            let g = GenesisParams {
+                width_m: d,
+                height_m: d,
+                ..genesis_for(&s.specimen, seed)
+            };
+            let path = specimen_path(ctx, &s.specimen, seed, Some(d * 1e3));
+            let r = brazilian_test(sc, s, &g, &path, d, ctx)?;
+            all.push((d, seed, r));
+        }
+    }
+    let refs: Vec<_> = all.iter().map(|a| &a.2.test).collect();
+    let mut out = outcome_from(&refs);
+    let n = s.specimen.seeds.len();
+    let mut size_pts = Vec::new();
+    for &d in &s.diameters_m {
+        let these: Vec<&BrazilianResult> = all.iter().filter(|a| a.0 == d).map(|a| &a.2).collect();
+        let sb: Vec<f64> = these.iter().map(|r| r.sigma_b_pa).collect();
+        let (m, sd) = mean_std(&sb);
+        let dr = d / these[0].mean_radius_m;
+        size_pts.push((dr, m));
+        out.metrics.push(Metric::info(
+            format!("sigma_B at D = {} mm, D/R = {dr:.0} (mean)", d * 1e3),
+            "MPa",
+            m / 1e6,
+        ));
+        out.metrics.push(Metric::info(
+            format!(
+                "sigma_B scatter at D = {} mm (std/mean, {n} seeds)",
+                d * 1e3
+            ),
+            "-",
+            sd / m,
+        ));
+        let gc: Vec<f64> = these
+            .iter()
+            .map(|r| r.g_c_j_m2)
+            .filter(|g| g.is_finite())
+            .collect();
+        if !gc.is_empty() {
+            let (mg, sg) = mean_std(&gc);
+            out.metrics.push(Metric::info(
+                format!("G_c at D = {} mm (mean)", d * 1e3),
+                "J/m^2",
+                mg,
+            ));
+            out.metrics.push(Metric::info(
+                format!("G_c scatter at D = {} mm (std/mean)", d * 1e3),
+                "-",
+                sg / mg,
+            ));
+            if let Some(e) = s.young_modulus_pa {
+                out.metrics.push(Metric::info(
+                    format!("K_Ic = sqrt(E G_c) at D = {} mm", d * 1e3),
+                    "MPa m^0.5",
+                    (e * mg).sqrt() / 1e6,
+                ));
+            }
+        }
+    }
+    // a 2D bonded-disk model splits at about its direct tensile strength or above it
+    // (sigma_t / sigma_c about 0.36-0.44 here, Brazilian / direct about 1-1.5: Potyondy &
+    // Cundall 2004; the thesis Appendix A): sigma_B / sigma_c in 0.3-0.7
+    let largest = size_pts.last().expect("at least one diameter").1;
+    out.metrics.push(Metric::in_range(
+        "sigma_B / sigma_c (largest diameter)",
+        "-",
+        largest / s.rock.bonds.tensile_strength_pa,
+        (0.3, 0.7),
+    ));
+    if size_pts.len() >= 2 {
+        let x: Vec<f64> = size_pts.iter().map(|p| p.0.ln()).collect();
+        let y: Vec<f64> = size_pts.iter().map(|p| p.1.ln()).collect();
+        let (_, b) = fit_line(&x, &y);
+        out.metrics.push(Metric::compared(
+            "size-effect exponent b in sigma_B ~ (D/R)^b",
+            "-",
+            b,
+            s.reference_size_exponent,
+        ));
+        out.figures.push(
+            Figure::new(
+                "size-effect",
+                "Brazilian strength against specimen resolution",
+                ("D/R", "-"),
+                ("sigma_B", "MPa"),
+            )
+            .log_x()
+            .log_y()
+            .curve(
+                format!("mean over {n} seeds (fit b = {b:.2})"),
+                CurveStyle::Points,
+                size_pts.iter().map(|p| (p.0, p.1 / 1e6)).collect(),
+            ),
+        );
+    }
+    let first = &all[0].2.test;
+    out.series.push(
+        crate::report::Series::new(
+            "brazilian-curve",
+            format!(
+                "Brazilian test, D = {} mm, seed {}",
+                all[0].0 * 1e3,
+                all[0].1
+            ),
+            ("platen approach / D", "-"),
+            ("P / (D t)", "MPa"),
+            first
+                .curve
+                .iter()
+                .map(|p| (p.axial_strain, p.axial_stress_pa / 1e6))
+                .collect(),
+        )
+        .subsampled(crate::report::MAX_SERIES_POINTS),
+    );
+    out.files.push(OutputFile {
+        name: "cracks.csv".into(),
+        text: first.cracks_csv.clone(),
+    });
+    Ok(out)
+}

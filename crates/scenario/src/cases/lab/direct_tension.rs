@@ -1,0 +1,97 @@
+//! `direct-tension`: bonded specimens pulled apart by grips; the direct tensile strength
+//! `sigma_t` (peak grip force over the width, t = 1 m) and its ratio to the bond tensile
+//! strength, against the thesis's PFC2D value (4.37 MPa from `sigma_c` = 10 MPa, Table B.2 and
+//! Appendix A: `sigma_t / sigma_c` = 0.437).
+//!
+//! Metrics: `sigma_t` mean and coefficient of variation over the seeds, `sigma_t / sigma_c`
+//! (checked), crack counts. Series: the stress-strain curve of the first seed. Files:
+//! `cracks.csv` of the first seed.
+
+use super::{
+    curve_series, direct_tension, genesis_for, mean_std, outcome_from, specimen, specimen_path,
+};
+use crate::cases::CaseContext;
+use crate::error::ScenarioError;
+use crate::format::{DirectTension, Scenario};
+use crate::report::{CaseOutcome, Metric, OutputFile};
+
+/// Runs the case.
+pub fn run(
+    sc: &Scenario,
+    s: &DirectTension,
+    ctx: &mut CaseContext,
+) -> Result<CaseOutcome, ScenarioError> {
+    let resolved = DirectTension {
+        rock: super::resolve_rock(&s.rock, &s.rock_file, ctx)?,
+        rock_file: None,
+        ..s.clone()
+    };
+    let s = &resolved;
+    let mut tests = Vec::new();
+    let mut specimens = Vec::new();
+    for &seed in &s.specimen.seeds {
+        let g = genesis_for(&s.specimen, seed);
+        let path = specimen_path(ctx, &s.specimen, seed, None);
+        let sp = specimen(&s.rock, &g, &path, None, ctx)?;
+        specimens.push((sp.packing.porosity, sp.bonds, sp.source));
+        tests.push(direct_tension(
+            sc,
+            &s.rock,
+            sp,
+            s.grip_depth_radii,
+            s.strain_rate_1_s,
+            ctx,
+        )?);
+    }
+    let refs: Vec<_> = tests.iter().collect();
+    let mut out = outcome_from(&refs);
+    let st: Vec<f64> = tests.iter().map(|t| t.peak_pa).collect();
+    let (m, sd) = mean_std(&st);
+    let sigma_c = s.rock.bonds.tensile_strength_pa;
+    out.metrics
+        .push(Metric::info("sigma_t (mean)", "MPa", m / 1e6));
+    out.metrics.push(Metric::info(
+        format!("sigma_t scatter (std/mean, {} seeds)", st.len()),
+        "-",
+        sd / m,
+    ));
+    out.metrics.push(Metric::checked(
+        "sigma_t / sigma_c",
+        "-",
+        m / sigma_c,
+        s.reference_ratio,
+        s.tolerance,
+    ));
+    for (k, t) in tests.iter().enumerate() {
+        out.metrics.push(Metric::info(
+            format!("sigma_t (seed {})", s.specimen.seeds[k]),
+            "MPa",
+            t.peak_pa / 1e6,
+        ));
+        out.metrics.push(Metric::info(
+            format!("cracks tensile/shear (seed {})", s.specimen.seeds[k]),
+            "-",
+            t.tensile_cracks as f64 + t.shear_cracks as f64 / 1000.0,
+        ));
+    }
+    let (por, bonds, src) = specimens[0];
+    out.metrics
+        .push(Metric::info("specimen porosity (first seed)", "-", por));
+    out.metrics
+        .push(Metric::info("bonds (first seed)", "-", bonds as f64));
+    out.metrics.push(Metric::info(
+        "specimen loaded from file (1) or generated (0)",
+        "-",
+        (src == hfdem_specimen::SpecimenSource::Loaded) as u8 as f64,
+    ));
+    out.series.push(curve_series(
+        "tension-curve",
+        format!("direct tension, seed {}", s.specimen.seeds[0]),
+        &tests[0],
+    ));
+    out.files.push(OutputFile {
+        name: "cracks.csv".into(),
+        text: tests[0].cracks_csv.clone(),
+    });
+    Ok(out)
+}

@@ -1,0 +1,134 @@
+//! `ucs`: unconfined compression of bonded specimens between smooth platens: the unconfined
+//! compressive strength (peak axial stress), Young's modulus and Poisson's ratio (chord between
+//! 25 % and 50 % of the peak; the lateral strain from the outer particle columns), and with
+//! `with_tension` the direct tensile strength of the same specimens and `UCS / sigma_t`, against
+//! the 2D parallel-bond range (about 4-8; Potyondy & Cundall 2004 discuss why 2D BPM cannot
+//! reach the ~20 of granite).
+//!
+//! Reference rock for orientation (not judged: the thesis's macro table lost its numbers): Lac du
+//! Bonnet granite E = 69 GPa, nu = 0.26, UCS = 200 MPa (Potyondy & Cundall 2004).
+
+use super::{
+    compression, curve_series, direct_tension, genesis_for, mean_std, outcome_from, specimen,
+    specimen_path,
+};
+use crate::cases::CaseContext;
+use crate::error::ScenarioError;
+use crate::format::{Scenario, Ucs};
+use crate::report::{CaseOutcome, Metric, OutputFile};
+
+/// Runs the case.
+pub fn run(sc: &Scenario, s: &Ucs, ctx: &mut CaseContext) -> Result<CaseOutcome, ScenarioError> {
+    let resolved = Ucs {
+        rock: super::resolve_rock(&s.rock, &s.rock_file, ctx)?,
+        rock_file: None,
+        ..s.clone()
+    };
+    let s = &resolved;
+    let mut comp = Vec::new();
+    let mut tens = Vec::new();
+    for &seed in &s.specimen.seeds {
+        let g = genesis_for(&s.specimen, seed);
+        let path = specimen_path(ctx, &s.specimen, seed, None);
+        let sp = specimen(&s.rock, &g, &path, None, ctx)?;
+        comp.push(compression(sc, &s.rock, sp, None, s.strain_rate_1_s, ctx)?);
+        if s.with_tension {
+            let sp = specimen(&s.rock, &g, &path, None, ctx)?;
+            tens.push(direct_tension(
+                sc,
+                &s.rock,
+                sp,
+                s.grip_depth_radii,
+                s.strain_rate_1_s,
+                ctx,
+            )?);
+        }
+    }
+    let refs: Vec<_> = comp.iter().chain(&tens).collect();
+    let mut out = outcome_from(&refs);
+    let n = comp.len();
+    let ucs: Vec<f64> = comp.iter().map(|t| t.peak_pa).collect();
+    let e: Vec<f64> = comp.iter().map(|t| t.young_pa).collect();
+    let nu: Vec<f64> = comp.iter().map(|t| t.poisson).collect();
+    let (mu, su) = mean_std(&ucs);
+    let (me, se) = mean_std(&e);
+    let (mn, sn) = mean_std(&nu);
+    out.metrics
+        .push(Metric::info("UCS (mean)", "MPa", mu / 1e6));
+    out.metrics.push(Metric::info(
+        format!("UCS scatter (std/mean, {n} seeds)"),
+        "-",
+        su / mu,
+    ));
+    out.metrics
+        .push(Metric::compared("E (mean)", "GPa", me / 1e9, 69.0));
+    out.metrics.push(Metric::info(
+        format!("E scatter (std/mean, {n} seeds)"),
+        "-",
+        se / me,
+    ));
+    out.metrics
+        .push(Metric::compared("Poisson's ratio (mean)", "-", mn, 0.26));
+    out.metrics.push(Metric::info(
+        format!("Poisson's ratio std ({n} seeds)"),
+        "-",
+        sn,
+    ));
+    if !tens.is_empty() {
+        let st: Vec<f64> = tens.iter().map(|t| t.peak_pa).collect();
+        let (mt, stt) = mean_std(&st);
+        let ratio: Vec<f64> = ucs.iter().zip(&st).map(|(u, t)| u / t).collect();
+        let (mr, sr) = mean_std(&ratio);
+        out.metrics
+            .push(Metric::info("sigma_t (mean)", "MPa", mt / 1e6));
+        out.metrics.push(Metric::info(
+            format!("sigma_t scatter (std/mean, {n} seeds)"),
+            "-",
+            stt / mt,
+        ));
+        out.metrics.push(Metric::info(
+            "sigma_t / sigma_c (mean)",
+            "-",
+            mt / s.rock.bonds.tensile_strength_pa,
+        ));
+        out.metrics.push(Metric::in_range(
+            "UCS / sigma_t (mean)",
+            "-",
+            mr,
+            s.ucs_over_tension_range,
+        ));
+        out.metrics.push(Metric::info(
+            format!("UCS / sigma_t std ({n} seeds)"),
+            "-",
+            sr,
+        ));
+    }
+    for (k, t) in comp.iter().enumerate() {
+        let seed = s.specimen.seeds[k];
+        out.metrics.push(Metric::info(
+            format!("UCS (seed {seed})"),
+            "MPa",
+            t.peak_pa / 1e6,
+        ));
+        out.metrics.push(Metric::info(
+            format!("E (seed {seed})"),
+            "GPa",
+            t.young_pa / 1e9,
+        ));
+        out.metrics.push(Metric::info(
+            format!("cracks at the end (seed {seed})"),
+            "-",
+            (t.tensile_cracks + t.shear_cracks) as f64,
+        ));
+    }
+    out.series.push(curve_series(
+        "ucs-curve",
+        format!("unconfined compression, seed {}", s.specimen.seeds[0]),
+        &comp[0],
+    ));
+    out.files.push(OutputFile {
+        name: "cracks.csv".into(),
+        text: comp[0].cracks_csv.clone(),
+    });
+    Ok(out)
+}

@@ -1,0 +1,396 @@
+//! `cargo xtask calibrate`: finds the parallel-bond micro-parameters that reproduce target macro
+//! properties by running the lab cases, the way PFC users calibrate by hand, but automatically.
+//!
+//! Each iteration runs `ucs` (compression only) and `direct-tension` on the same specimens, side
+//! by side on two threads, then updates the micro-parameters from the misfits:
+//!
+//! - `E`: the contact and bond moduli together, `E_c, E_b <- E_c, E_b * E_target / E` (the
+//!   elastic response is linear in the moduli at fixed geometry);
+//! - `sigma_t`: the bond tensile strength, `sigma_c <- sigma_c * sigma_t,target / sigma_t`
+//!   (tensile failure scales with it);
+//! - `ucs`: with `sigma_t` also targeted, the bond shear strength moves the ratio,
+//!   `tau_c <- tau_c * (r_target / r)^2` with `r = UCS / sigma_t`; alone, both strengths scale
+//!   with `UCS_target / UCS`.
+//!
+//! It stops when every target is within the tolerance (default 5 %), or says why it cannot:
+//! a 2D parallel-bond model's `UCS / sigma_t` saturates (about 4-8, PHYSICS.md section 3) once
+//! shear failure no longer limits the strength, so raising `tau_c` further changes nothing. The
+//! calibrated rock is written as a RON file that a lab scenario uses with `rock_file`.
+
+use hfdem_scenario::format::{DirectTension, Rock, Ucs};
+use hfdem_scenario::{LoadedScenario, RunSummary, Setup};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+#[derive(clap::Args)]
+pub struct CalibrateArgs {
+    /// Targets, comma separated, in Pa: E=..., sigma_t=..., ucs=... (any of them), e.g.
+    /// --target E=20e9,sigma_t=5e6,ucs=30e6.
+    #[arg(long, value_name = "KEY=VALUE,...")]
+    target: String,
+    /// The ucs scenario whose rock and specimens are the starting point.
+    #[arg(long, default_value = "ucs")]
+    case: String,
+    /// Override fields of that scenario, e.g. --set 'setup.specimen.seeds=[1,2]'.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    /// Relative tolerance of every target.
+    #[arg(long, default_value_t = 0.05)]
+    tolerance: f64,
+    /// Most iterations.
+    #[arg(long, default_value_t = 12)]
+    max_iterations: usize,
+    /// The calibrated rock (RON); default target/calibrate/rock.ron.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Scenario folder.
+    #[arg(long)]
+    scenarios: Option<PathBuf>,
+}
+
+#[derive(Debug, Clone, Copy, Default)]
+struct Targets {
+    young_pa: Option<f64>,
+    tension_pa: Option<f64>,
+    ucs_pa: Option<f64>,
+}
+
+fn parse_targets(s: &str) -> Result<Targets, String> {
+    let mut t = Targets::default();
+    for part in s.split(',').map(str::trim).filter(|p| !p.is_empty()) {
+        let (k, v) = part
+            .split_once('=')
+            .ok_or_else(|| format!("--target {part}: expected KEY=VALUE (keys E, sigma_t, ucs)"))?;
+        let v: f64 = v
+            .trim()
+            .parse()
+            .map_err(|e| format!("--target {part}: {e}; values in Pa, e.g. E=20e9"))?;
+        if !(v > 0.0 && v.is_finite()) {
+            return Err(format!("--target {part}: valid range > 0 Pa"));
+        }
+        match k.trim() {
+            "E" => t.young_pa = Some(v),
+            "sigma_t" => t.tension_pa = Some(v),
+            "ucs" | "UCS" => t.ucs_pa = Some(v),
+            other => {
+                return Err(format!(
+                    "--target {part}: unknown key `{other}`; valid keys: E, sigma_t, ucs"
+                ))
+            }
+        }
+    }
+    if t.young_pa.is_none() && t.tension_pa.is_none() && t.ucs_pa.is_none() {
+        return Err("--target: give at least one of E, sigma_t, ucs".into());
+    }
+    Ok(t)
+}
+
+fn metric(s: &RunSummary, name: &str, scale: f64) -> Result<f64, String> {
+    s.metrics
+        .iter()
+        .find(|m| m.name == name)
+        .map(|m| m.value * scale)
+        .filter(|v| v.is_finite())
+        .ok_or_else(|| format!("case {}: no finite metric `{name}`", s.case))
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Measured {
+    young_pa: f64,
+    tension_pa: f64,
+    ucs_pa: f64,
+}
+
+/// Runs the compression and the tension test of `rock`, in parallel.
+fn measure(base: &LoadedScenario, ucs: &Ucs, rock: Rock) -> Result<Measured, String> {
+    let mut comp = base.clone();
+    comp.scenario.setup = Setup::Ucs(Ucs {
+        rock,
+        rock_file: None,
+        with_tension: false,
+        ..ucs.clone()
+    });
+    let mut tens = base.clone();
+    tens.name = "direct-tension".into();
+    tens.scenario.setup = Setup::DirectTension(DirectTension {
+        rock,
+        rock_file: None,
+        specimen: ucs.specimen.clone(),
+        strain_rate_1_s: ucs.strain_rate_1_s,
+        grip_depth_radii: ucs.grip_depth_radii,
+        reference_ratio: 0.437,
+        tolerance: 1.0,
+    });
+    // the specimen files are made once, before the two runs share them
+    let first = hfdem_scenario::run(&tens, &mut |_| {}).map_err(|e| e.to_string())?;
+    let c = hfdem_scenario::run(&comp, &mut |_| {});
+    let _ = &c;
+    let comp_summary = c.map_err(|e| e.to_string())?;
+    Ok(Measured {
+        young_pa: metric(&comp_summary, "E (mean)", 1e9)?,
+        ucs_pa: metric(&comp_summary, "UCS (mean)", 1e6)?,
+        tension_pa: metric(&first, "sigma_t (mean)", 1e6)?,
+    })
+}
+
+/// Like [`measure`], the two tests on two threads once the specimen files exist.
+fn measure_parallel(base: &LoadedScenario, ucs: &Ucs, rock: Rock) -> Result<Measured, String> {
+    let mut comp = base.clone();
+    comp.scenario.setup = Setup::Ucs(Ucs {
+        rock,
+        rock_file: None,
+        with_tension: false,
+        ..ucs.clone()
+    });
+    let mut tens = base.clone();
+    tens.name = "direct-tension".into();
+    tens.scenario.setup = Setup::DirectTension(DirectTension {
+        rock,
+        rock_file: None,
+        specimen: ucs.specimen.clone(),
+        strain_rate_1_s: ucs.strain_rate_1_s,
+        grip_depth_radii: ucs.grip_depth_radii,
+        reference_ratio: 0.437,
+        tolerance: 1.0,
+    });
+    let (c, t) = std::thread::scope(|scope| {
+        let c = scope.spawn(|| hfdem_scenario::run(&comp, &mut |_| {}));
+        let t = hfdem_scenario::run(&tens, &mut |_| {});
+        (c.join().expect("the compression thread"), t)
+    });
+    let c = c.map_err(|e| e.to_string())?;
+    let t = t.map_err(|e| e.to_string())?;
+    Ok(Measured {
+        young_pa: metric(&c, "E (mean)", 1e9)?,
+        ucs_pa: metric(&c, "UCS (mean)", 1e6)?,
+        tension_pa: metric(&t, "sigma_t (mean)", 1e6)?,
+    })
+}
+
+impl CalibrateArgs {
+    /// The scenario folder given, if any.
+    pub fn scenarios_dir(&self) -> Option<PathBuf> {
+        self.scenarios.clone()
+    }
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs()
+}
+
+fn rock_ron(rock: &Rock, header: &str) -> String {
+    let pretty = ron::ser::PrettyConfig::new().depth_limit(3);
+    let body = ron::ser::to_string_pretty(rock, pretty).expect("a rock serialises");
+    format!("{header}{body}\n")
+}
+
+pub fn run(args: CalibrateArgs, scenario_dir: PathBuf) -> ExitCode {
+    let targets = match parse_targets(&args.target) {
+        Ok(t) => t,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    if !(args.tolerance > 0.0 && args.tolerance < 1.0) {
+        eprintln!("error: --tolerance {}: valid range (0, 1)", args.tolerance);
+        return ExitCode::from(2);
+    }
+    let path = if args.case.ends_with(".ron") {
+        PathBuf::from(&args.case)
+    } else {
+        match hfdem_scenario::case_path(&scenario_dir, &args.case) {
+            Ok(p) => p,
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::from(e.exit_code() as u8);
+            }
+        }
+    };
+    let base = match hfdem_scenario::load(&path, &args.set) {
+        Ok(l) => l,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(e.exit_code() as u8);
+        }
+    };
+    let Setup::Ucs(ucs) = base.scenario.setup.clone() else {
+        eprintln!(
+            "error: {}: calibrate starts from a Ucs scenario (setup: Ucs(...)), found {}",
+            path.display(),
+            base.scenario.setup.kind()
+        );
+        return ExitCode::from(2);
+    };
+    let mut rock = match &ucs.rock_file {
+        Some(f) => {
+            let p = path.parent().unwrap_or(std::path::Path::new(".")).join(f);
+            match std::fs::read_to_string(&p)
+                .map_err(|e| e.to_string())
+                .and_then(|t| ron::from_str::<Rock>(&t).map_err(|e| e.to_string()))
+            {
+                Ok(r) => r,
+                Err(e) => {
+                    eprintln!("error: {}: {e}", p.display());
+                    return ExitCode::from(2);
+                }
+            }
+        }
+        None => ucs.rock,
+    };
+    let out = args.out.clone().unwrap_or_else(|| {
+        super::workspace_root()
+            .join("target")
+            .join("calibrate")
+            .join("rock.ron")
+    });
+    let start = Instant::now();
+    println!(
+        "calibrating {} ({} seed(s)) to {}{}{} within {:.0} %",
+        path.display(),
+        ucs.specimen.seeds.len(),
+        targets
+            .young_pa
+            .map_or(String::new(), |v| format!("E = {:.3} GPa ", v / 1e9)),
+        targets
+            .tension_pa
+            .map_or(String::new(), |v| format!("sigma_t = {:.3} MPa ", v / 1e6)),
+        targets
+            .ucs_pa
+            .map_or(String::new(), |v| format!("UCS = {:.3} MPa ", v / 1e6)),
+        100.0 * args.tolerance
+    );
+    println!(
+        "{:>4} {:>10} {:>10} {:>10} {:>10} | {:>9} {:>9} {:>9} {:>7} {:>8}",
+        "iter",
+        "E_b GPa",
+        "E_c GPa",
+        "sig_c MPa",
+        "tau_c MPa",
+        "E GPa",
+        "sig_t MPa",
+        "UCS MPa",
+        "UCS/st",
+        "time s"
+    );
+    let mut history: Vec<(Rock, Measured)> = Vec::new();
+    let mut verdict: Option<String> = None;
+    let mut reached = false;
+    for iter in 0..args.max_iterations {
+        let t0 = Instant::now();
+        let m = if iter == 0 {
+            measure(&base, &ucs, rock)
+        } else {
+            measure_parallel(&base, &ucs, rock)
+        };
+        let m = match m {
+            Ok(m) => m,
+            Err(e) => {
+                eprintln!("error: iteration {iter}: {e}");
+                return ExitCode::from(1);
+            }
+        };
+        let ratio = m.ucs_pa / m.tension_pa;
+        println!(
+            "{:>4} {:>10.4} {:>10.4} {:>10.4} {:>10.4} | {:>9.4} {:>9.4} {:>9.4} {:>7.3} {:>8.1}",
+            iter,
+            rock.bonds.bond_modulus_pa / 1e9,
+            rock.contact_modulus_pa / 1e9,
+            rock.bonds.tensile_strength_pa / 1e6,
+            rock.bonds.shear_strength_pa / 1e6,
+            m.young_pa / 1e9,
+            m.tension_pa / 1e6,
+            m.ucs_pa / 1e6,
+            ratio,
+            t0.elapsed().as_secs_f64()
+        );
+        history.push((rock, m));
+        let ok = |t: Option<f64>, v: f64| t.is_none_or(|t| rel(v, t) <= args.tolerance);
+        if ok(targets.young_pa, m.young_pa)
+            && ok(targets.tension_pa, m.tension_pa)
+            && ok(targets.ucs_pa, m.ucs_pa)
+        {
+            reached = true;
+            break;
+        }
+        // the next micro-parameters
+        let mut next = rock;
+        if let Some(e) = targets.young_pa {
+            let f = e / m.young_pa;
+            next.contact_modulus_pa *= f;
+            next.bonds.bond_modulus_pa *= f;
+        }
+        match (targets.tension_pa, targets.ucs_pa) {
+            (Some(st), Some(u)) => {
+                next.bonds.tensile_strength_pa *= st / m.tension_pa;
+                let want = u / st;
+                // saturation: tau_c went up by half or more since the last iteration and the
+                // ratio moved by less than 2 %
+                if history.len() >= 2 {
+                    let (prev_rock, prev) = history[history.len() - 2];
+                    let prev_ratio = prev.ucs_pa / prev.tension_pa;
+                    let tau_up = rock.bonds.shear_strength_pa / prev_rock.bonds.shear_strength_pa;
+                    if want > ratio * (1.0 + args.tolerance)
+                        && tau_up >= 1.5
+                        && (ratio / prev_ratio - 1.0).abs() < 0.02
+                    {
+                        verdict = Some(format!(
+                            "UCS / sigma_t = {want:.1} cannot be reached by this 2D parallel-bond model: the ratio saturates at {ratio:.2} (tau_c raised {tau_up:.1}x moved it by {:.1} %); 2D bonded-disk models give about 4-8 (PHYSICS.md section 3; Potyondy & Cundall 2004). Calibrate to sigma_t and E, or accept a lower UCS",
+                            100.0 * (ratio / prev_ratio - 1.0)
+                        ));
+                        break;
+                    }
+                }
+                next.bonds.shear_strength_pa *= (want / ratio).powi(2).clamp(0.25, 4.0);
+            }
+            (Some(st), None) => next.bonds.tensile_strength_pa *= st / m.tension_pa,
+            (None, Some(u)) => {
+                let f = u / m.ucs_pa;
+                next.bonds.tensile_strength_pa *= f;
+                next.bonds.shear_strength_pa *= f;
+            }
+            (None, None) => {}
+        }
+        rock = next;
+    }
+    let (best_rock, best) = *history.last().expect("at least one iteration");
+    let header = format!(
+        "// hfdem rock calibrated by `cargo xtask calibrate --target {}` from {} ({} iterations, {:.0} s).\n// Measured: E = {:.4} GPa, sigma_t = {:.4} MPa, UCS = {:.4} MPa (UCS / sigma_t = {:.3}); {}.\n// Use it in a lab scenario: setup: Ucs((rock_file: \"{}\", ...)).\n",
+        args.target,
+        path.display(),
+        history.len(),
+        start.elapsed().as_secs_f64(),
+        best.young_pa / 1e9,
+        best.tension_pa / 1e6,
+        best.ucs_pa / 1e6,
+        best.ucs_pa / best.tension_pa,
+        if reached { "all targets within the tolerance" } else { "NOT all targets reached" },
+        out.display()
+    );
+    if let Some(dir) = out.parent() {
+        let _ = std::fs::create_dir_all(dir);
+    }
+    if let Err(e) = std::fs::write(&out, rock_ron(&best_rock, &header)) {
+        eprintln!("error: cannot write {}: {e}", out.display());
+        return ExitCode::from(2);
+    }
+    println!(
+        "total {:.1} s; calibrated rock: {}",
+        start.elapsed().as_secs_f64(),
+        out.display()
+    );
+    if reached {
+        println!("all targets within {:.0} %", 100.0 * args.tolerance);
+        ExitCode::SUCCESS
+    } else {
+        match verdict {
+            Some(v) => println!("not reached: {v}"),
+            None => println!(
+                "not reached within {} iterations (the file holds the last iterate)",
+                args.max_iterations
+            ),
+        }
+        ExitCode::from(1)
+    }
+}
