@@ -102,8 +102,13 @@ struct Measured {
     ucs_pa: f64,
 }
 
-/// Runs the compression and the tension test of `rock`, in parallel.
-fn measure(base: &LoadedScenario, ucs: &Ucs, rock: Rock) -> Result<Measured, String> {
+/// The compression-only ucs scenario and the direct-tension scenario of `rock` on the
+/// specimens of `ucs`.
+fn test_scenarios(
+    base: &LoadedScenario,
+    ucs: &Ucs,
+    rock: Rock,
+) -> (LoadedScenario, LoadedScenario) {
     let mut comp = base.clone();
     comp.scenario.setup = Setup::Ucs(Ucs {
         rock,
@@ -122,43 +127,29 @@ fn measure(base: &LoadedScenario, ucs: &Ucs, rock: Rock) -> Result<Measured, Str
         reference_ratio: 0.437,
         tolerance: 1.0,
     });
-    // the specimen files are made once, before the two runs share them
-    let first = hfdem_scenario::run(&tens, &mut |_| {}).map_err(|e| e.to_string())?;
-    let c = hfdem_scenario::run(&comp, &mut |_| {});
-    let _ = &c;
-    let comp_summary = c.map_err(|e| e.to_string())?;
-    Ok(Measured {
-        young_pa: metric(&comp_summary, "E (mean)", 1e9)?,
-        ucs_pa: metric(&comp_summary, "UCS (mean)", 1e6)?,
-        tension_pa: metric(&first, "sigma_t (mean)", 1e6)?,
-    })
+    (comp, tens)
 }
 
-/// Like [`measure`], the two tests on two threads once the specimen files exist.
-fn measure_parallel(base: &LoadedScenario, ucs: &Ucs, rock: Rock) -> Result<Measured, String> {
-    let mut comp = base.clone();
-    comp.scenario.setup = Setup::Ucs(Ucs {
-        rock,
-        rock_file: None,
-        with_tension: false,
-        ..ucs.clone()
-    });
-    let mut tens = base.clone();
-    tens.name = "direct-tension".into();
-    tens.scenario.setup = Setup::DirectTension(DirectTension {
-        rock,
-        rock_file: None,
-        specimen: ucs.specimen.clone(),
-        strain_rate_1_s: ucs.strain_rate_1_s,
-        grip_depth_radii: ucs.grip_depth_radii,
-        reference_ratio: 0.437,
-        tolerance: 1.0,
-    });
-    let (c, t) = std::thread::scope(|scope| {
-        let c = scope.spawn(|| hfdem_scenario::run(&comp, &mut |_| {}));
+/// Runs the compression and the tension test of `rock`: one after the other when `parallel` is
+/// false (the first iteration, which may make the specimen files both share), else on two
+/// threads.
+fn measure(
+    base: &LoadedScenario,
+    ucs: &Ucs,
+    rock: Rock,
+    parallel: bool,
+) -> Result<Measured, String> {
+    let (comp, tens) = test_scenarios(base, ucs, rock);
+    let (c, t) = if parallel {
+        std::thread::scope(|scope| {
+            let c = scope.spawn(|| hfdem_scenario::run(&comp, &mut |_| {}));
+            let t = hfdem_scenario::run(&tens, &mut |_| {});
+            (c.join().expect("the compression thread"), t)
+        })
+    } else {
         let t = hfdem_scenario::run(&tens, &mut |_| {});
-        (c.join().expect("the compression thread"), t)
-    });
+        (hfdem_scenario::run(&comp, &mut |_| {}), t)
+    };
     let c = c.map_err(|e| e.to_string())?;
     let t = t.map_err(|e| e.to_string())?;
     Ok(Measured {
@@ -279,11 +270,7 @@ pub fn run(args: CalibrateArgs, scenario_dir: PathBuf) -> ExitCode {
     let mut reached = false;
     for iter in 0..args.max_iterations {
         let t0 = Instant::now();
-        let m = if iter == 0 {
-            measure(&base, &ucs, rock)
-        } else {
-            measure_parallel(&base, &ucs, rock)
-        };
+        let m = measure(&base, &ucs, rock, iter > 0);
         let m = match m {
             Ok(m) => m,
             Err(e) => {
