@@ -192,6 +192,11 @@ impl Particles {
         self.torque.fill(0.0);
     }
 
+    /// Smallest radius (infinite when empty).
+    pub fn min_radius(&self) -> f64 {
+        self.radius.iter().copied().fold(f64::INFINITY, f64::min)
+    }
+
     /// Largest radius (0 when empty).
     pub fn max_radius(&self) -> f64 {
         self.radius.iter().copied().fold(0.0, f64::max)

@@ -243,26 +243,28 @@ impl LoadFrame {
         self
     }
 
-    /// Summed normal stiffness `N_c k_n` of the particle contacts on each wall of `ids`.
-    fn wall_stiffness(state: &State, ids: &[WallId]) -> Vec<f64> {
+    /// Summed normal stiffness `N_c k_n` of the particle contacts on the two walls of `pair`
+    /// (low, high), in one pass over the particles and without allocation (it runs every step
+    /// of a servo).
+    fn wall_stiffness(state: &State, pair: WallPair) -> [f64; 2] {
         let p = &state.particles;
         let mats = &state.materials;
-        ids.iter()
-            .map(|&id| {
-                let w = &state.walls.list[id as usize];
-                let (a, b) = w.feature(0);
-                let wall_kn = mats[w.material as usize].normal_stiffness_n_m;
-                let mut k = 0.0;
-                for i in 0..p.len() {
-                    let c = closest_on_segment(a, b, p.position[i]);
-                    if c.distance_squared(p.position[i]) < p.radius[i] * p.radius[i] {
-                        let kp = mats[p.material[i] as usize].normal_stiffness_n_m;
-                        k += series(kp, wall_kn);
-                    }
+        let side = |id: WallId| {
+            let w = &state.walls.list[id as usize];
+            (w.feature(0), mats[w.material as usize].normal_stiffness_n_m)
+        };
+        let walls = [side(pair.low), side(pair.high)];
+        let mut k = [0.0; 2];
+        for i in 0..p.len() {
+            let kp = mats[p.material[i] as usize].normal_stiffness_n_m;
+            for (s, &((a, b), wall_kn)) in walls.iter().enumerate() {
+                let c = closest_on_segment(a, b, p.position[i]);
+                if c.distance_squared(p.position[i]) < p.radius[i] * p.radius[i] {
+                    k[s] += series(kp, wall_kn);
                 }
-                k
-            })
-            .collect()
+            }
+        }
+        k
     }
 }
 
@@ -324,8 +326,8 @@ impl Stage for LoadFrame {
                 Some(px),
                 Some(py),
             ) if dt > 0.0 => {
-                let kx = Self::wall_stiffness(state, &[px.low, px.high]);
-                let ky = Self::wall_stiffness(state, &[py.low, py.high]);
+                let kx = Self::wall_stiffness(state, px);
+                let ky = Self::wall_stiffness(state, py);
                 let (kx, ky) = (0.5 * (kx[0] + kx[1]), 0.5 * (ky[0] + ky[1]));
                 let (w, h) = (reading.size_m.x, reading.size_m.y);
                 let err = stress_pa - 0.5 * (reading.stress_pa.x + reading.stress_pa.y);
@@ -367,8 +369,7 @@ impl Stage for LoadFrame {
                     stress_pa,
                     max_speed_m_s,
                 } => {
-                    let ids = [pair.low, pair.high];
-                    let stiff = Self::wall_stiffness(state, &ids);
+                    let stiff = Self::wall_stiffness(state, pair);
                     let other = reading.size_m[1 - axis];
                     let mut v = [0.0; 2];
                     for (s, k) in stiff.iter().enumerate() {

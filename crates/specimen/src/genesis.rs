@@ -388,13 +388,15 @@ pub fn contact_counts(state: &State) -> Vec<u32> {
     n
 }
 
+/// PFC local damping of every genesis phase.
+const GENESIS_LOCAL_DAMPING: f64 = 0.7;
+
 struct Run {
     state: State,
     walls: FrameWalls,
     handle: FrameHandle,
     steps: u64,
     skin_m: f64,
-    local_damping: f64,
 }
 
 impl Run {
@@ -405,7 +407,7 @@ impl Run {
                 ..Default::default()
             })),
             Box::new(Leapfrog {
-                local_damping: self.local_damping,
+                local_damping: GENESIS_LOCAL_DAMPING,
                 ..Leapfrog::default()
             }),
             Box::new(LoadFrame::new(self.walls, DVec2::ZERO).with_handle(self.handle.clone())),
@@ -549,7 +551,6 @@ pub fn generate(
         handle: FrameHandle::default(),
         steps: 0,
         skin_m: 0.2 * p.radii.min_radius_m,
-        local_damping: 0.7,
     };
     // 2. expansion, in 12 geometric steps
     let increments = 12;

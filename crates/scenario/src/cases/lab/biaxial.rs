@@ -37,7 +37,7 @@ pub fn run(
         let g = genesis_for(&s.specimen, seed);
         let path = specimen_path(ctx, &s.specimen, seed, None);
         for &s3 in &s.confinements_pa {
-            let sp = specimen(&s.rock, &g, &path, None, ctx)?;
+            let sp = specimen(&s.rock, &g, &path, None)?;
             let t = compression(sc, &s.rock, sp, Some(s3), s.strain_rate_1_s, ctx)?;
             points.push((seed, s3, t.peak_pa));
             tests.push(t);

@@ -49,7 +49,7 @@ pub fn brazilian_test(
 ) -> Result<BrazilianResult, ScenarioError> {
     let centre = DVec2::splat(0.5 * d);
     let keep = move |x: DVec2, r: f64| x.distance(centre) + r <= 0.5 * d;
-    let mut sp = specimen(&s.rock, g, path, Some(&keep), ctx)?;
+    let mut sp = specimen(&s.rock, g, path, Some(&keep))?;
     let state = &mut sp.state;
     let p = &state.particles;
     let n = p.len();
@@ -69,14 +69,7 @@ pub fn brazilian_test(
     // seat the platens at a small stress (P / D = 1 % of the bond tensile strength), so that
     // the disk is held when the loading starts
     let seat = 0.01 * s.rock.bonds.tensile_strength_pa;
-    let max_speed = 0.002
-        * state
-            .particles
-            .radius
-            .iter()
-            .copied()
-            .fold(f64::INFINITY, f64::min)
-        / state.clock.dt_s;
+    let max_speed = super::servo_speed_cap(state.particles.min_radius(), state.clock.dt_s);
     handle.set(
         1,
         AxisControl::Servo {

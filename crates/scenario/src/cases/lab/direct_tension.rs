@@ -32,7 +32,7 @@ pub fn run(
     for &seed in &s.specimen.seeds {
         let g = genesis_for(&s.specimen, seed);
         let path = specimen_path(ctx, &s.specimen, seed, None);
-        let sp = specimen(&s.rock, &g, &path, None, ctx)?;
+        let sp = specimen(&s.rock, &g, &path, None)?;
         specimens.push((sp.packing.porosity, sp.bonds, sp.source));
         tests.push(direct_tension(
             sc,
@@ -68,10 +68,16 @@ pub fn run(
             "MPa",
             t.peak_pa / 1e6,
         ));
+        let seed = s.specimen.seeds[k];
         out.metrics.push(Metric::info(
-            format!("cracks tensile/shear (seed {})", s.specimen.seeds[k]),
+            format!("tensile cracks (seed {seed})"),
             "-",
-            t.tensile_cracks as f64 + t.shear_cracks as f64 / 1000.0,
+            t.tensile_cracks as f64,
+        ));
+        out.metrics.push(Metric::info(
+            format!("shear cracks (seed {seed})"),
+            "-",
+            t.shear_cracks as f64,
         ));
     }
     let (por, bonds, src) = specimens[0];

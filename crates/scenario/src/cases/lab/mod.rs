@@ -22,6 +22,7 @@ use hfdem_specimen::{
     load_or_generate, read_frame, AxisControl, FrameHandle, FrameWalls, GenesisParams, LoadFrame,
     Packing, SpecimenSource,
 };
+use std::hash::Hasher;
 
 /// The rock of a lab case: `rock`, or the content of `rock_file` (relative to the scenario's
 /// directory) when that is set.
@@ -108,7 +109,6 @@ pub fn specimen(
     genesis: &GenesisParams,
     path: &std::path::Path,
     keep: Option<&dyn Fn(DVec2, f64) -> bool>,
-    ctx: &mut CaseContext,
 ) -> Result<Specimen, ScenarioError> {
     let (packing, source) = load_or_generate(path, genesis, |_, _| {})
         .map_err(|e| ScenarioError::Setup(e.to_string()))?;
@@ -122,12 +122,7 @@ pub fn specimen(
             .collect();
         state.particles.retain(&mask);
     }
-    let rmin = state
-        .particles
-        .radius
-        .iter()
-        .copied()
-        .fold(f64::INFINITY, f64::min);
+    let rmin = state.particles.min_radius();
     let opts = InstallOptions {
         gap_tolerance_m: rock.bond_gap_ratio * rmin,
         seed: genesis.seed,
@@ -147,7 +142,6 @@ pub fn specimen(
         state.bonds = Default::default();
         report = install_bonds(&mut state, &rock.bonds, &opts).map_err(bond_error)?;
     }
-    let _ = ctx;
     Ok(Specimen {
         state,
         packing,
@@ -159,12 +153,7 @@ pub fn specimen(
 /// The mechanics of a bonded test: linear contact, parallel bonds, leapfrog with the rock's
 /// local damping, and the load frame when there is one.
 pub fn bonded_stages(rock: &Rock, state: &State, frame: Option<LoadFrame>) -> Vec<Box<dyn Stage>> {
-    let rmin = state
-        .particles
-        .radius
-        .iter()
-        .copied()
-        .fold(f64::INFINITY, f64::min);
+    let rmin = state.particles.min_radius();
     let mut stages: Vec<Box<dyn Stage>> = vec![
         Box::new(LinearContact::new(LinearContactParams {
             skin_m: 0.2 * rmin,
@@ -298,6 +287,19 @@ pub fn chord(curve: &[LoadPoint], peak: f64, offset: f64) -> (f64, f64) {
     }
 }
 
+/// Mean coordinate `axis` (0: x, 1: y) of the particles `band` (a strain gauge).
+fn band_mean(s: &State, band: &[usize], axis: usize) -> f64 {
+    band.iter()
+        .map(|&i| s.particles.position[i][axis])
+        .sum::<f64>()
+        / band.len().max(1) as f64
+}
+
+/// The speed cap of a seating servo: 0.2 % of the smallest radius per step.
+pub(crate) fn servo_speed_cap(min_radius_m: f64, dt_s: f64) -> f64 {
+    0.002 * min_radius_m / dt_s
+}
+
 fn run_block(pipe: &mut Pipeline, state: &mut State, n: u64) -> Result<(), ScenarioError> {
     pipe.run_steps(state, n).map_err(pipeline_error)
 }
@@ -355,25 +357,15 @@ pub fn compression(
     let top: Vec<usize> = (0..p.len())
         .filter(|&i| p.position[i].y > hi.y - 3.0 * rmax)
         .collect();
-    let width_now = |s: &State| -> f64 {
-        let mean = |v: &[usize]| {
-            v.iter().map(|&i| s.particles.position[i].x).sum::<f64>() / v.len().max(1) as f64
-        };
-        mean(&right) - mean(&left)
-    };
+    let width_now = |s: &State| band_mean(s, &right, 0) - band_mean(s, &left, 0);
     // strains from the outer particle bands (gauges), not from the walls: a wall's position also
     // holds the compliance of its contacts (several % of the specimen's)
-    let height_now = |s: &State| -> f64 {
-        let mean = |v: &[usize]| {
-            v.iter().map(|&i| s.particles.position[i].y).sum::<f64>() / v.len().max(1) as f64
-        };
-        mean(&top) - mean(&bottom)
-    };
+    let height_now = |s: &State| band_mean(s, &top, 1) - band_mean(s, &bottom, 1);
     let stages = bonded_stages(rock, state, Some(frame));
     let mut pipe = build(sc, state, stages, ctx)?;
     let dt = state.clock.dt_s;
     let rmin = sp.packing.min_radius_m();
-    let max_speed = 0.002 * rmin / dt;
+    let max_speed = servo_speed_cap(rmin, dt);
     // seating
     let seat = confinement_pa.unwrap_or(0.5 * sp.packing.stress_pa.y.max(1.0));
     if confinement_pa.is_some() {
@@ -571,19 +563,12 @@ pub fn outcome_from(tests: &[&TestResult]) -> crate::report::CaseOutcome {
         fingerprint: if tests.len() == 1 {
             fp
         } else {
-            format!("{:016x}", fnv_hash(fp.as_bytes()))
+            let mut h = fnv::FnvHasher::default();
+            h.write(fp.as_bytes());
+            format!("{:016x}", h.finish())
         },
         ..Default::default()
     }
-}
-
-fn fnv_hash(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf29ce484222325;
-    for &b in bytes {
-        h ^= b as u64;
-        h = h.wrapping_mul(0x100000001b3);
-    }
-    h
 }
 
 /// The stress-strain curve of a test as a series.

@@ -30,10 +30,10 @@ pub fn run(sc: &Scenario, s: &Ucs, ctx: &mut CaseContext) -> Result<CaseOutcome,
     for &seed in &s.specimen.seeds {
         let g = genesis_for(&s.specimen, seed);
         let path = specimen_path(ctx, &s.specimen, seed, None);
-        let sp = specimen(&s.rock, &g, &path, None, ctx)?;
+        let sp = specimen(&s.rock, &g, &path, None)?;
         comp.push(compression(sc, &s.rock, sp, None, s.strain_rate_1_s, ctx)?);
         if s.with_tension {
-            let sp = specimen(&s.rock, &g, &path, None, ctx)?;
+            let sp = specimen(&s.rock, &g, &path, None)?;
             tens.push(direct_tension(
                 sc,
                 &s.rock,
