@@ -1,0 +1,51 @@
+//! # hfdem-hydro: pore-network hydraulics (PFC2D fluid scheme, with an implicit update)
+//!
+//! Fluid in a bonded-particle rock lives in *domains*: the bounded faces of the planar graph
+//! whose nodes are the particle centres and whose edges are the bonded or touching pairs
+//! (Cundall; Hazzard, Young & Maxwell 2000; Al-Busaidi, Hazzard & Young 2005; Shimizu, Murata
+//! & Ishida 2011; the reference study's T2.21-T2.23). Every edge is a flow channel between the
+//! two domains on its sides.
+//!
+//! ## Equations (SI, out-of-plane thickness `t = 1 m`)
+//! - Apparent domain volume: `V_d = t (A_polygon - sum_corners theta_v R_v^2 / 2)`, the polygon
+//!   of centres minus the disk sectors inside it, floored at `min_volume_fraction A_polygon t`.
+//! - Channel aperture: intact bond or touching pair `a = w0 F0 / (F0 + F_n)` (closing under the
+//!   compressive normal force `F_n`, `F0 = sigma0 (R_A + R_B) t`: Hazzard et al. 2002 form);
+//!   a broken bond whose disks separated `a = w0 + gap` while `gap < ratio (R_A + R_B) / 2`,
+//!   beyond which the pair is no edge (the domains merge). `w0 = 0`: impermeable rock.
+//! - Cubic law: `q = c (P_A - P_B)`, `c = a^3 t / (12 mu L)`, `L = R_A + R_B` (T2.21).
+//! - Storage: each domain holds a fluid store `S` (the volume its fluid would take at zero
+//!   pressure, i.e. mass over the reference density). `dS = sum q dt` exactly, and
+//!   `P = K_f (S / V - 1)` when `S > V`, else 0 (a partly dry domain: no suction). For small
+//!   changes this is the PFC update `dP = (K_f / V)(sum q dt - dV)` (T2.22); written on `S`
+//!   it conserves fluid mass to rounding, through every step, merge and split.
+//! - Explicit stable step of a domain: `dt_f = V / (K_f sum c)`; with equal channels of
+//!   length `2R` this is `24 mu R V / (N K_f a^3)` (derived in `PHYSICS.md` section 4).
+//! - Backward Euler: `(V/K_f) P^{n+1} + dt sum c (P^{n+1} - P_j) = S^n - V + Q dt` over the stiff
+//!   domains (Jacobi-preconditioned conjugate gradients, [`solve`]), unconditionally stable; an
+//!   active set keeps partly dry domains at zero pressure.
+//! - Pressure force on a particle at a domain corner: `F = P t R_cw(c_out - c_in)`, the pressure
+//!   integrated over the disk's arc between the contact points of the corner's two channels
+//!   (it points to the centre, no torque; a closed domain's forces sum to zero) (T2.23).
+//! - Merges and splits: after an edge-set change every new domain is linked to the old ones it
+//!   overlaps; each linked group shares its fluid by volume (equal pressure), so a merge gives
+//!   the volume-weighted pressure and a split keeps the parent's.
+//!
+//! ## Shared state
+//! Reads particle kinematics and radii, the contact list (touching pairs, normal forces), the
+//! bond list (intact pairs, bond normal force) and the crack log (broken pairs); accumulates
+//! pressure forces into the particle forces. The domains, stores and pressures are the stage's
+//! own; cases read them through a [`HydroHandle`].
+#![warn(missing_docs)]
+
+pub mod network;
+pub mod params;
+pub mod solve;
+pub mod stage;
+
+pub use network::{pair_key, FaceRole, Topology};
+pub use params::{
+    Borehole, BoreholeLoading, Boundaries, Boundary, FluidParams, FluidUpdate, HydroParams,
+    PressureStage,
+};
+pub use stage::{pressure_of, DomainView, HydroHandle, HydroReadout, PoreNetwork, UpdateUsed};

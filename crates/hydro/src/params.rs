@@ -1,0 +1,316 @@
+//! Parameters of the pore-network stage: fluid, aperture law, update scheme, boundary
+//! conditions and the borehole.
+
+use hfdem_core::DVec2;
+use serde::{Deserialize, Serialize};
+
+/// The fluid and the channel law.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FluidParams {
+    /// Dynamic viscosity mu, Pa s (water 1e-3). Valid: 1e-12 ..= 1e4.
+    pub viscosity_pa_s: f64,
+    /// Fluid bulk modulus K_f, Pa (water 2.2e9; PFC users lower it to save run time).
+    /// Valid: 1e5 ..= 1e11.
+    pub bulk_modulus_pa: f64,
+    /// Aperture w0 of an intact bonded or touching channel without load, m (0: impermeable
+    /// rock). Valid: 0 ..= 1e-3.
+    pub initial_aperture_m: f64,
+    /// Closure under compression: `a = w0 F0 / (F0 + Fn)` with `F0 = sigma0 (R_A + R_B) t`;
+    /// this is `sigma0` in Pa, the normal stress at which the aperture halves. Valid: > 0.
+    pub half_closure_stress_pa: f64,
+    /// A broken bond whose disks have separated stays a channel of aperture `w0 + gap` while
+    /// `gap < ratio (R_A + R_B) / 2`; beyond that the pair is no edge and the domains on both
+    /// sides merge. Valid: 0 ..= 10.
+    pub open_crack_max_gap_ratio: f64,
+    /// Floor of a domain's apparent volume as a fraction of its polygon area (keeps a domain
+    /// squeezed by overlapping disks from a zero or negative volume). Valid: 1e-4 ..= 1.
+    pub min_volume_fraction: f64,
+    /// Initial pore pressure P0 of every domain (saturated), Pa. Valid: >= 0.
+    pub initial_pressure_pa: f64,
+}
+
+impl Default for FluidParams {
+    fn default() -> Self {
+        Self {
+            viscosity_pa_s: 1e-3,
+            bulk_modulus_pa: 2.2e9,
+            initial_aperture_m: 1e-7,
+            half_closure_stress_pa: 10e6,
+            open_crack_max_gap_ratio: 0.5,
+            min_volume_fraction: 0.05,
+            initial_pressure_pa: 0.0,
+        }
+    }
+}
+
+/// How the domain pressures are advanced.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum FluidUpdate {
+    /// PFC-style explicit update of every domain; when the mechanical step exceeds the fluid's
+    /// stable step the fluid sub-steps, up to `max_substeps` (more is an error that says what to
+    /// change).
+    Explicit {
+        /// Largest number of fluid sub-steps per mechanical step. Valid: 1 ..= 100000.
+        max_substeps: u32,
+    },
+    /// Backward Euler over the whole network (sparse conjugate-gradient solve): stable at any
+    /// viscosity and step.
+    Implicit,
+    /// Explicit where a domain's stable step exceeds the mechanical step, backward Euler in the
+    /// domains where it does not (the stiff ones: wide cracks, low viscosity).
+    Auto,
+}
+
+impl Default for FluidUpdate {
+    fn default() -> Self {
+        Self::Auto
+    }
+}
+
+/// One edge of the specimen.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+pub enum Boundary {
+    /// No flow across it (undrained).
+    #[default]
+    Sealed,
+    /// Drained to a reservoir at the given pressure, Pa (an inlet or an outlet).
+    Drained {
+        /// Reservoir pressure, Pa.
+        pressure_pa: f64,
+    },
+}
+
+/// Boundary conditions on the four sides of the specimen's bounding box; a channel to the
+/// exterior belongs to the side its mid-point is nearest to.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct Boundaries {
+    /// x = min side.
+    #[serde(default)]
+    pub left: Boundary,
+    /// x = max side.
+    #[serde(default)]
+    pub right: Boundary,
+    /// y = min side.
+    #[serde(default)]
+    pub bottom: Boundary,
+    /// y = max side.
+    #[serde(default)]
+    pub top: Boundary,
+}
+
+impl Boundaries {
+    /// All four sides sealed.
+    pub fn sealed() -> Self {
+        Self::default()
+    }
+
+    /// All four sides drained at pressure `p`.
+    pub fn drained(p: f64) -> Self {
+        let d = Boundary::Drained { pressure_pa: p };
+        Self {
+            left: d,
+            right: d,
+            bottom: d,
+            top: d,
+        }
+    }
+
+    /// Side `k` (0 left, 1 right, 2 bottom, 3 top).
+    pub fn side(&self, k: u8) -> Boundary {
+        match k {
+            0 => self.left,
+            1 => self.right,
+            2 => self.bottom,
+            _ => self.top,
+        }
+    }
+}
+
+/// One stage of a staged pressure schedule.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PressureStage {
+    /// The stage holds until this time after the start of injection, s.
+    pub until_s: f64,
+    /// Borehole pressure during the stage, Pa.
+    pub pressure_pa: f64,
+}
+
+/// How the borehole is loaded.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum BoreholeLoading {
+    /// Constant injection rate (per unit thickness), m^3/s, starting from `initial_pressure_pa`
+    /// in the borehole (the thesis starts at 12-18 MPa to save run time).
+    Rate {
+        /// Injection rate Q, m^3/s (t = 1 m).
+        flow_rate_m3_s: f64,
+        /// Borehole pressure at the start, Pa.
+        initial_pressure_pa: f64,
+    },
+    /// Prescribed pressure ramp `P = start + rate t`.
+    Ramp {
+        /// Pressure at t = 0, Pa.
+        start_pa: f64,
+        /// dP/dt, Pa/s.
+        rate_pa_s: f64,
+    },
+    /// Prescribed pressure held in stages (the last stage holds for ever).
+    Staged {
+        /// The stages, in time order.
+        stages: Vec<PressureStage>,
+    },
+}
+
+impl BoreholeLoading {
+    /// The prescribed borehole pressure at time `t` since injection started (None for a rate).
+    pub fn pressure_at(&self, t: f64) -> Option<f64> {
+        match self {
+            Self::Rate { .. } => None,
+            Self::Ramp {
+                start_pa,
+                rate_pa_s,
+            } => Some(start_pa + rate_pa_s * t),
+            Self::Staged { stages } => stages
+                .iter()
+                .find(|s| t < s.until_s)
+                .or(stages.last())
+                .map(|s| s.pressure_pa),
+        }
+    }
+}
+
+/// A borehole: the domain that contains `centre_m` (a hole cut in the specimen), loaded by
+/// `loading` from `start_time_s` of the run on.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Borehole {
+    /// A point inside the hole, m.
+    pub centre_m: DVec2,
+    /// The loading.
+    pub loading: BoreholeLoading,
+}
+
+/// Everything the pore-network stage needs.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct HydroParams {
+    /// Fluid and channel law.
+    pub fluid: FluidParams,
+    /// Update scheme.
+    pub update: FluidUpdate,
+    /// Safety factor on the explicit fluid step. Valid: (0, 1].
+    pub explicit_safety: f64,
+    /// Specimen edges.
+    pub boundaries: Boundaries,
+    /// The borehole, if any.
+    pub borehole: Option<Borehole>,
+    /// Whether pressure forces act on the particles (off for a permeability test on a fixed
+    /// skeleton).
+    pub pressure_forces: bool,
+}
+
+impl HydroParams {
+    /// Defaults: water, Auto update, sealed edges, no borehole, pressure forces on.
+    pub fn new(fluid: FluidParams) -> Self {
+        Self {
+            fluid,
+            update: FluidUpdate::Auto,
+            explicit_safety: 0.5,
+            boundaries: Boundaries::sealed(),
+            borehole: None,
+            pressure_forces: true,
+        }
+    }
+
+    /// Checks every field against its valid range; the message names the field and the range.
+    pub fn validate(&self) -> Result<(), String> {
+        let f = &self.fluid;
+        let check = |name: &str, v: f64, lo: f64, hi: f64| -> Result<(), String> {
+            if v.is_finite() && v >= lo && v <= hi {
+                Ok(())
+            } else {
+                Err(format!(
+                    "{name} = {v} is outside the valid range {lo} ..= {hi}"
+                ))
+            }
+        };
+        check("fluid.viscosity_pa_s", f.viscosity_pa_s, 1e-12, 1e4)?;
+        check("fluid.bulk_modulus_pa", f.bulk_modulus_pa, 1e5, 1e11)?;
+        check("fluid.initial_aperture_m", f.initial_aperture_m, 0.0, 1e-3)?;
+        check(
+            "fluid.half_closure_stress_pa",
+            f.half_closure_stress_pa,
+            1e-3,
+            1e12,
+        )?;
+        check(
+            "fluid.open_crack_max_gap_ratio",
+            f.open_crack_max_gap_ratio,
+            0.0,
+            10.0,
+        )?;
+        check(
+            "fluid.min_volume_fraction",
+            f.min_volume_fraction,
+            1e-4,
+            1.0,
+        )?;
+        check(
+            "fluid.initial_pressure_pa",
+            f.initial_pressure_pa,
+            0.0,
+            1e10,
+        )?;
+        check("explicit_safety", self.explicit_safety, 1e-6, 1.0)?;
+        if let FluidUpdate::Explicit { max_substeps } = self.update {
+            if !(1..=100_000).contains(&max_substeps) {
+                return Err(format!(
+                    "update.max_substeps = {max_substeps} is outside the valid range 1 ..= 100000"
+                ));
+            }
+        }
+        if let Some(b) = &self.borehole {
+            match &b.loading {
+                BoreholeLoading::Rate {
+                    flow_rate_m3_s,
+                    initial_pressure_pa,
+                } => {
+                    check("borehole.flow_rate_m3_s", *flow_rate_m3_s, 0.0, 1e3)?;
+                    check(
+                        "borehole.initial_pressure_pa",
+                        *initial_pressure_pa,
+                        0.0,
+                        1e10,
+                    )?;
+                }
+                BoreholeLoading::Ramp {
+                    start_pa,
+                    rate_pa_s,
+                } => {
+                    check("borehole.start_pa", *start_pa, 0.0, 1e10)?;
+                    check("borehole.rate_pa_s", *rate_pa_s, 0.0, 1e15)?;
+                }
+                BoreholeLoading::Staged { stages } => {
+                    if stages.is_empty() {
+                        return Err("borehole.stages is empty: give at least one stage".into());
+                    }
+                    for (k, s) in stages.iter().enumerate() {
+                        check(
+                            &format!("borehole.stages[{k}].pressure_pa"),
+                            s.pressure_pa,
+                            0.0,
+                            1e10,
+                        )?;
+                        if k > 0 && s.until_s <= stages[k - 1].until_s {
+                            return Err(format!(
+                                "borehole.stages[{k}].until_s = {} must be later than the stage before ({})",
+                                s.until_s, stages[k - 1].until_s
+                            ));
+                        }
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}

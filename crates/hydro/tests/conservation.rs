@@ -1,0 +1,272 @@
+//! Conservation of the pore network: fluid mass through random merges and splits, zero net
+//! pressure force of a closed domain, and the extreme corners of viscosity, bulk modulus and
+//! aperture on a bonded block driven by a borehole.
+
+use hfdem_bonds::{
+    install_bonds, specimen::HexBlock, InstallOptions, ParallelBondParams, ParallelBonds,
+};
+use hfdem_core::{DVec2, Material, Pipeline, Stage, State, TimeStepControl};
+use hfdem_hydro::{
+    Borehole, BoreholeLoading, Boundaries, Boundary, FluidParams, FluidUpdate, HydroHandle,
+    HydroParams, PoreNetwork,
+};
+use hfdem_particles::{Leapfrog, LinearContact, LinearContactParams};
+use proptest::prelude::*;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+fn material() -> Material {
+    Material {
+        density_kg_m3: 2630.0,
+        normal_stiffness_n_m: 1.4e10,
+        shear_stiffness_n_m: 5.6e9,
+        friction: 0.5,
+    }
+}
+
+/// Touching pairs by brute force into the contact list (sorted by (i, j)).
+fn contacts(state: &mut State) {
+    let p = &state.particles;
+    let c = &mut state.contacts;
+    *c = Default::default();
+    for i in 0..p.len() {
+        for j in i + 1..p.len() {
+            let d = (p.position[j] - p.position[i]).length();
+            let overlap = p.radius[i] + p.radius[j] - d;
+            if overlap > -0.1 * p.radius[i] {
+                c.i.push(i as u32);
+                c.j.push(j as u32);
+                c.shear_force_n.push(DVec2::ZERO);
+                c.force_on_j_n.push(DVec2::ZERO);
+                c.torque_n_m.push([0.0; 2]);
+                c.overlap_m.push(overlap);
+            }
+        }
+    }
+}
+
+/// A jittered hexagonal cloud whose pairs sit near touching, so that small moves open and
+/// close contacts (domains merge and split).
+fn cloud(rng: &mut ChaCha8Rng, columns: usize, rows: usize, r: f64) -> State {
+    let mut s = State::new(vec![material()]);
+    HexBlock {
+        columns,
+        rows,
+        radius_m: r,
+        origin: DVec2::ZERO,
+        material: 0,
+    }
+    .push(&mut s, 2630.0);
+    for i in 0..s.particles.len() {
+        let f = 1.0 + rng.random_range(-0.015..0.02);
+        s.particles.set_radius(i, r * f, 2630.0);
+        s.particles.position[i] +=
+            DVec2::new(rng.random_range(-0.01..0.01), rng.random_range(-0.01..0.01)) * r;
+    }
+    s
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+    /// Random small networks whose contacts open and close every few steps: injected + inflow
+    /// = stored change + outflow + released, to 1e-9 of the exchanged volume, at every step;
+    /// every closed domain's pressure forces sum to zero.
+    #[test]
+    fn fluid_mass_is_conserved_through_merges_and_splits(
+        seed in 0u64..1_000_000,
+        implicit in any::<bool>(),
+        log_mu in -9.0f64..0.0,
+        log_kf in 7.0f64..10.0,
+        drained in any::<bool>(),
+    ) {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let r = 1e-3;
+        let mut state = cloud(&mut rng, 9, 8, r);
+        contacts(&mut state);
+        let centre = state.particles.position.iter().sum::<DVec2>() / state.particles.len() as f64;
+        let mut params = HydroParams::new(FluidParams {
+            viscosity_pa_s: 10f64.powf(log_mu),
+            bulk_modulus_pa: 10f64.powf(log_kf),
+            initial_aperture_m: 2e-5,
+            ..FluidParams::default()
+        });
+        params.update = if implicit { FluidUpdate::Implicit } else { FluidUpdate::Auto };
+        params.pressure_forces = false;
+        if drained {
+            params.boundaries = Boundaries {
+                left: Boundary::Drained { pressure_pa: 2e5 },
+                right: Boundary::Drained { pressure_pa: 0.0 },
+                ..Boundaries::sealed()
+            };
+        }
+        params.borehole = Some(Borehole {
+            centre_m: centre,
+            loading: BoreholeLoading::Rate { flow_rate_m3_s: 1e-5, initial_pressure_pa: 1e6 },
+        });
+        let handle = HydroHandle::default();
+        let mut net = PoreNetwork::new(params).with_handle(handle.clone());
+        net.setup(&mut state).unwrap();
+        let mut rebuilds_seen = 0;
+        for step in 0..60 {
+            state.clock.dt_s = 10f64.powf(rng.random_range(-8.0..-4.0));
+            net.run(&mut state).unwrap();
+            let out = handle.get();
+            prop_assert!(out.mass_balance_error().abs() < 1e-9,
+                "step {step}: balance error {:e}", out.mass_balance_error());
+            for &p in net.pressures() {
+                prop_assert!(p.is_finite() && p >= 0.0);
+            }
+            for d in 0..net.topology().domain_count() as u32 {
+                let pr = net.pressures()[d as usize];
+                let sum = net.domain_force_sum(d);
+                prop_assert!(sum.length() <= 1e-12 * pr * 1e2 * r, "domain {d}: {sum:?}");
+            }
+            rebuilds_seen = out.rebuilds;
+            state.clock.time_s += state.clock.dt_s;
+            state.clock.step += 1;
+            // move every disk a little: contacts open and close
+            for i in 0..state.particles.len() {
+                state.particles.position[i] += DVec2::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)) * 0.01 * r;
+            }
+            contacts(&mut state);
+        }
+        prop_assert!(rebuilds_seen > 5, "only {rebuilds_seen} topology changes: the test would not test merges");
+    }
+}
+
+/// A bonded hexagonal block with a hole in the middle (the borehole).
+fn holed_block() -> (State, DVec2) {
+    let r = 5e-4;
+    let mut s = State::new(vec![material()]);
+    let block = HexBlock {
+        columns: 24,
+        rows: 22,
+        radius_m: r,
+        origin: DVec2::ZERO,
+        material: 0,
+    };
+    block.push(&mut s, 2630.0);
+    let centre = DVec2::new(block.width_m(), block.height_m()) * 0.5;
+    let keep: Vec<bool> = s
+        .particles
+        .position
+        .iter()
+        .map(|p| (*p - centre).length() > 3.2 * r)
+        .collect();
+    s.particles.retain(&keep);
+    install_bonds(
+        &mut s,
+        &ParallelBondParams::default(),
+        &InstallOptions {
+            gap_tolerance_m: 1e-9 * r,
+            seed: 3,
+        },
+    )
+    .unwrap();
+    (s, centre)
+}
+
+/// The corners of the issue: mu = 1e-9 and 100 Pa s, K_f = 1e7 and 1e10 Pa, w0 = 0 and 1e-5 m,
+/// each on a bonded block loaded by a fast borehole pressure ramp with full mechanics: no NaN,
+/// pressures bounded, mass conserved.
+#[test]
+fn extreme_fluids_stay_finite_bounded_and_conservative() {
+    for &mu in &[1e-9, 100.0] {
+        for &kf in &[1e7, 1e10] {
+            for &w0 in &[0.0, 1e-5] {
+                let (mut state, centre) = holed_block();
+                let mut params = HydroParams::new(FluidParams {
+                    viscosity_pa_s: mu,
+                    bulk_modulus_pa: kf,
+                    initial_aperture_m: w0,
+                    ..FluidParams::default()
+                });
+                params.boundaries = Boundaries::drained(0.0);
+                let p_max = 20e6;
+                params.borehole = Some(Borehole {
+                    centre_m: centre,
+                    loading: BoreholeLoading::Ramp {
+                        start_pa: 0.0,
+                        rate_pa_s: 1e11,
+                    },
+                });
+                let handle = HydroHandle::default();
+                let stages: Vec<Box<dyn Stage>> = vec![
+                    Box::new(LinearContact::new(LinearContactParams {
+                        skin_m: 1e-4,
+                        ..Default::default()
+                    })),
+                    Box::new(ParallelBonds::new()),
+                    Box::new(PoreNetwork::new(params).with_handle(handle.clone())),
+                    Box::new(Leapfrog {
+                        local_damping: 0.7,
+                        ..Leapfrog::default()
+                    }),
+                ];
+                let mut pipe = Pipeline::build(
+                    stages,
+                    TimeStepControl::Auto {
+                        safety_factor: 0.5,
+                        every_steps: 10,
+                    },
+                    &mut state,
+                )
+                .unwrap();
+                let label = format!("mu {mu:e}, Kf {kf:e}, w0 {w0:e}");
+                pipe.run_steps(&mut state, 1).unwrap();
+                assert!(
+                    handle.get().borehole_pressure_pa.is_some(),
+                    "{label}: no borehole domain found"
+                );
+                // ramp to p_max, then hold the state for a while
+                let mut steps = 0;
+                let mut bore = 0.0;
+                let mut broke_through = false;
+                while bore < p_max && steps < 20_000 {
+                    pipe.run_steps(&mut state, 50)
+                        .unwrap_or_else(|e| panic!("{label}: {e}"));
+                    steps += 50;
+                    let out = handle.get();
+                    assert!(
+                        out.mass_balance_error().abs() < 1e-9,
+                        "{label}: balance {:e}",
+                        out.mass_balance_error()
+                    );
+                    assert!(
+                        out.max_pressure_pa.is_finite(),
+                        "{label}: non-finite pressure"
+                    );
+                    let Some(b) = out.borehole_pressure_pa else {
+                        // the fracture reached the drained edge: the borehole is open to the
+                        // exterior
+                        broke_through = true;
+                        break;
+                    };
+                    bore = b;
+                    assert!(
+                        out.max_pressure_pa.is_finite(),
+                        "{label}: non-finite pressure"
+                    );
+                    assert!(
+                        out.max_pressure_pa <= 3.0 * bore.max(1e6),
+                        "{label}: {:e} Pa with the borehole at {bore:e}",
+                        out.max_pressure_pa
+                    );
+                }
+                let out = handle.get();
+                eprintln!(
+                    "{label}: {steps} steps, broke through {broke_through}, borehole {:.2} MPa, max {:.2} MPa, cracks {}, updates e/i/m {:?}, balance {:.1e}",
+                    out.borehole_pressure_pa.unwrap_or(f64::NAN) / 1e6,
+                    out.max_pressure_pa / 1e6,
+                    state.cracks.len(),
+                    out.steps_by_update,
+                    out.mass_balance_error()
+                );
+                assert!(
+                    broke_through || steps < 20_000,
+                    "{label}: the ramp did not reach {p_max:e} Pa"
+                );
+            }
+        }
+    }
+}
