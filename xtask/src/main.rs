@@ -279,6 +279,15 @@ fn run(args: RunArgs) -> ExitCode {
             }
         }
     }
+    for map in &summary.maps {
+        match write_map(&out, map) {
+            Ok(png) => println!("map: {}", png.display()),
+            Err(e) => {
+                eprintln!("error: map {}: {e}", map.name);
+                return ExitCode::from(2);
+            }
+        }
+    }
     for file in &summary.files {
         let path = out.join(&file.name);
         if let Err(e) = std::fs::write(&path, &file.text) {
@@ -313,6 +322,26 @@ fn write_series(dir: &Path, s: &Series) -> anyhow::Result<(PathBuf, PathBuf)> {
     );
     viz::plot_series(&plot, &png)?;
     Ok((csv, png))
+}
+
+/// Draws `<name>.png` of a specimen map into `dir`.
+fn write_map(dir: &Path, m: &hfdem_scenario::report::MapFigure) -> anyhow::Result<PathBuf> {
+    std::fs::create_dir_all(dir)?;
+    let png = dir.join(format!("{}.png", m.name));
+    let c = |k: [u8; 3]| viz::Rgb(k[0], k[1], k[2]);
+    let scene = viz::MapScene {
+        title: m.title.clone(),
+        disks: m.disks.iter().map(|&(d, k)| (d, c(k))).collect(),
+        polygons: m.polygons.iter().map(|(p, k)| (p.clone(), c(*k))).collect(),
+        segments: m
+            .segments
+            .iter()
+            .map(|&(a, b, k, w)| (a, b, c(k), w))
+            .collect(),
+        legend: m.legend.iter().map(|(l, k)| (l.clone(), c(*k))).collect(),
+    };
+    viz::render_map(&scene, &png, (1000, 1060))?;
+    Ok(png)
 }
 
 /// Writes `<name>.csv` (long form: curve, x, y) and `<name>.png` (every curve, with a legend) of

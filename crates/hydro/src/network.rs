@@ -128,6 +128,7 @@ impl Topology {
             t.face_start.push(t.face_he.len() as u32);
             let origin = position[t.origin(h0) as usize];
             let mut area2 = 0.0;
+            let mut len2 = 0.0;
             let mut h = h0;
             loop {
                 t.he_face[h as usize] = f;
@@ -135,11 +136,19 @@ impl Topology {
                 let a = position[t.origin(h) as usize] - origin;
                 let b = position[t.target(h) as usize] - origin;
                 area2 += cross(a, b);
+                len2 += (b - a).length_squared();
                 h = t.he_next[h as usize];
                 if h == h0 {
                     break;
                 }
             }
+            // a face walked around a tree of pairs has zero area up to rounding: it is no
+            // domain (a real pore has area2 / sum |e|^2 of order 0.1)
+            let area2 = if area2.abs() <= 1e-9 * len2 {
+                0.0
+            } else {
+                area2
+            };
             areas.push(0.5 * area2);
         }
         t.face_start.push(t.face_he.len() as u32);

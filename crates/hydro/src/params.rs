@@ -4,9 +4,9 @@
 use hfdem_core::DVec2;
 use serde::{Deserialize, Serialize};
 
-/// The fluid and the channel law.
+/// The fluid and the channel law (fields left out of a scenario take their defaults).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct FluidParams {
     /// Dynamic viscosity mu, Pa s (water 1e-3). Valid: 1e-12 ..= 1e4.
     pub viscosity_pa_s: f64,

@@ -7,6 +7,7 @@ use crate::solve::SpdSystem;
 use hfdem_core::{
     cross, series, Access, DVec2, DtBound, Field, Phase, Stage, StageError, State, BOND_THICKNESS_M,
 };
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 
 /// Which update advanced the fluid in the last step.
@@ -46,6 +47,9 @@ pub struct DomainView {
     pub volume_m3: f64,
     /// Fluid volume at zero pressure (mass / reference density), m^3.
     pub stored_m3: f64,
+    /// Fraction of its fluid that came in through the borehole (the injected fluid's front is
+    /// where this falls off), 0..=1.
+    pub injected_fraction: f64,
     /// Whether this is the borehole.
     pub borehole: bool,
 }
@@ -109,11 +113,29 @@ impl HydroReadout {
     }
 }
 
-/// Shared handle to the stage's readout.
-#[derive(Debug, Clone, Default)]
-pub struct HydroHandle(pub Arc<Mutex<HydroReadout>>);
+/// Shared handle to the stage's readout, and its switch: a stage whose handle is disabled does
+/// nothing (a case confines the specimen first and starts the fluid later, in one pipeline).
+#[derive(Debug, Clone)]
+pub struct HydroHandle(pub Arc<Mutex<HydroReadout>>, Arc<AtomicBool>);
+
+impl Default for HydroHandle {
+    fn default() -> Self {
+        Self(Arc::default(), Arc::new(AtomicBool::new(true)))
+    }
+}
 
 impl HydroHandle {
+    /// Switches the stage on or off; the network is built (and the initial pressures set) at
+    /// the first step it is on.
+    pub fn set_enabled(&self, on: bool) {
+        self.1.store(on, Ordering::Relaxed);
+    }
+
+    /// Whether the stage runs.
+    pub fn enabled(&self) -> bool {
+        self.1.load(Ordering::Relaxed)
+    }
+
     /// A copy of the readout.
     pub fn get(&self) -> HydroReadout {
         self.0.lock().unwrap_or_else(|e| e.into_inner()).clone()
@@ -178,6 +200,9 @@ pub struct PoreNetwork {
     contact_point: Vec<DVec2>,
     // domains
     stored: Vec<f64>,
+    /// Part of `stored` that entered through the borehole (a tracer, upwind-advected).
+    injected_store: Vec<f64>,
+    frac: Vec<f64>,
     volume: Vec<f64>,
     pressure: Vec<f64>,
     borehole: u32,
@@ -194,6 +219,7 @@ pub struct PoreNetwork {
     saturated: Vec<bool>,
     unknown: Vec<u32>,
     p_flux: Vec<f64>,
+    gain: Vec<f64>,
     x: Vec<f64>,
     system: SpdSystem,
     last_min_dt: f64,
@@ -225,6 +251,8 @@ impl PoreNetwork {
             conductance: Vec::new(),
             contact_point: Vec::new(),
             stored: Vec::new(),
+            injected_store: Vec::new(),
+            frac: Vec::new(),
             volume: Vec::new(),
             pressure: Vec::new(),
             borehole: NONE,
@@ -239,6 +267,7 @@ impl PoreNetwork {
             saturated: Vec::new(),
             unknown: Vec::new(),
             p_flux: Vec::new(),
+            gain: Vec::new(),
             x: Vec::new(),
             system: SpdSystem::default(),
             last_min_dt: f64::INFINITY,
@@ -286,6 +315,7 @@ impl PoreNetwork {
     pub fn set_stored(&mut self, d: usize, stored_m3: f64) {
         self.initial_stored += stored_m3 - self.stored[d];
         self.stored[d] = stored_m3;
+        self.injected_store[d] = self.injected_store[d].min(stored_m3);
         let kf = self.params.fluid.bulk_modulus_pa;
         self.pressure[d] = pressure_of(stored_m3, self.volume[d], kf);
     }
@@ -319,6 +349,10 @@ impl PoreNetwork {
                 };
                 self.stored[d as usize] = self.volume[d as usize] * (1.0 + pb / kf);
             }
+        }
+        self.injected_store = vec![0.0; self.stored.len()];
+        if self.borehole != NONE {
+            self.injected_store[self.borehole as usize] = self.stored[self.borehole as usize];
         }
         self.initial_stored = compensated_sum(&self.stored);
         self.pressure = self
@@ -536,6 +570,17 @@ impl PoreNetwork {
         self.classify_channels(state);
         self.geometry(state);
         let (nold, nnew) = (old.domain_count(), self.topo.domain_count());
+        // an old domain with a side now on the exterior has opened to the outside: its fluid
+        // leaves the network (drained edge) or is released (sealed edge) instead of being pushed
+        // into whatever new domain shares a corner with it
+        let mut opened = vec![false; nold];
+        for (od, flag) in opened.iter_mut().enumerate() {
+            *flag = old.domain_half_edges(od as u32).iter().any(|&h| {
+                self.topo
+                    .find_half_edge(old.origin(h), old.target(h))
+                    .is_some_and(|nh| self.topo.role_of(nh) == FaceRole::Exterior)
+            });
+        }
         let mut parent: Vec<u32> = (0..(nold + nnew) as u32).collect();
         fn find(parent: &mut [u32], mut x: u32) -> u32 {
             while parent[x as usize] != x {
@@ -557,7 +602,9 @@ impl PoreNetwork {
                         })
                     }
                 };
-                if let Some(FaceRole::Domain(od)) = role {
+                if let Some(FaceRole::Domain(od)) =
+                    role.filter(|r| !matches!(r, FaceRole::Domain(od) if opened[*od as usize]))
+                {
                     let (ra, rb) = (find(&mut parent, od), find(&mut parent, nold as u32 + d));
                     if ra != rb {
                         parent[ra.max(rb) as usize] = ra.min(rb);
@@ -568,11 +615,17 @@ impl PoreNetwork {
         // totals per group
         let groups = nold + nnew;
         let mut s_old = vec![0.0f64; groups];
+        let mut i_old = vec![0.0f64; groups];
         let mut v_new = vec![0.0f64; groups];
         let mut last_new = vec![NONE; groups];
         for od in 0..nold as u32 {
+            if opened[od as usize] {
+                self.released += self.stored[od as usize];
+                continue;
+            }
             let r = find(&mut parent, od) as usize;
             s_old[r] += self.stored[od as usize];
+            i_old[r] += self.injected_store[od as usize];
         }
         for d in 0..nnew as u32 {
             let r = find(&mut parent, nold as u32 + d) as usize;
@@ -580,13 +633,16 @@ impl PoreNetwork {
             last_new[r] = d;
         }
         let mut stored = vec![0.0f64; nnew];
+        let mut injected = vec![0.0f64; nnew];
         let mut given = vec![0.0f64; groups];
         for d in 0..nnew as u32 {
             let r = find(&mut parent, nold as u32 + d) as usize;
+            let share = self.volume[d as usize] / v_new[r];
+            injected[d as usize] = i_old[r] * share;
             if last_new[r] == d {
                 stored[d as usize] = s_old[r] - given[r];
             } else {
-                let s = s_old[r] * (self.volume[d as usize] / v_new[r]);
+                let s = s_old[r] * share;
                 stored[d as usize] = s;
                 given[r] += s;
             }
@@ -597,6 +653,10 @@ impl PoreNetwork {
             }
         }
         // the borehole: the largest new domain of its group
+        if self.borehole != NONE && opened[self.borehole as usize] {
+            self.borehole = NONE;
+            self.borehole_lost = true;
+        }
         if self.borehole != NONE {
             let r = find(&mut parent, self.borehole);
             let mut best = NONE;
@@ -613,6 +673,7 @@ impl PoreNetwork {
             }
         }
         self.stored = stored;
+        self.injected_store = injected;
         let kf = self.params.fluid.bulk_modulus_pa;
         self.pressure = self
             .stored
@@ -634,7 +695,21 @@ impl PoreNetwork {
     }
 
     /// Moves fluid along every channel with the pressures `p_flux`, and the source.
+    /// The injected-fluid tracer moves upwind with the fraction each domain had at the start.
     fn apply_fluxes(&mut self, dt: f64, q_in: f64) {
+        self.frac.clear();
+        self.frac.extend(
+            self.stored
+                .iter()
+                .zip(&self.injected_store)
+                .map(|(&s, &i)| {
+                    if s > 0.0 {
+                        (i / s).clamp(0.0, 1.0)
+                    } else {
+                        0.0
+                    }
+                }),
+        );
         for e in 0..self.chan_a.len() {
             let a = self.chan_a[e];
             if a == NONE {
@@ -646,6 +721,10 @@ impl PoreNetwork {
                 let q = c * (self.p_flux[a as usize] - self.p_flux[b as usize]) * dt;
                 self.stored[a as usize] -= q;
                 self.stored[b as usize] += q;
+                let up = if q > 0.0 { a } else { b };
+                let moved = q * self.frac[up as usize];
+                self.injected_store[a as usize] -= moved;
+                self.injected_store[b as usize] += moved;
             } else if let Boundary::Drained { pressure_pa } =
                 self.params.boundaries.side(self.chan_side[e])
             {
@@ -653,6 +732,7 @@ impl PoreNetwork {
                 self.stored[a as usize] -= q;
                 if q > 0.0 {
                     self.outflow += q;
+                    self.injected_store[a as usize] -= q * self.frac[a as usize];
                 } else {
                     self.inflow -= q;
                 }
@@ -661,10 +741,14 @@ impl PoreNetwork {
         if q_in != 0.0 {
             if self.borehole != NONE {
                 self.stored[self.borehole as usize] += q_in * dt;
+                self.injected_store[self.borehole as usize] += q_in * dt;
             } else {
                 self.released += q_in * dt;
             }
             self.injected += q_in * dt;
+        }
+        for (i, &s) in self.injected_store.iter_mut().zip(&self.stored) {
+            *i = i.clamp(0.0, s.max(0.0));
         }
     }
 
@@ -783,6 +867,8 @@ impl PoreNetwork {
                 // active set: saturated domains below zero pressure empty out; unsaturated ones
                 // that would overfill become saturated
                 let mut changed = false;
+                let mut gain = std::mem::take(&mut self.gain);
+                self.net_inflows(dt, q_in, &mut gain);
                 for d in 0..nd {
                     if !self.implicit[d] {
                         continue;
@@ -791,14 +877,12 @@ impl PoreNetwork {
                         self.saturated[d] = false;
                         self.p_flux[d] = 0.0;
                         changed = true;
-                    } else if !self.saturated[d] {
-                        let gain = self.net_inflow(d as u32, dt, q_in);
-                        if self.stored[d] + gain > self.volume[d] {
-                            self.saturated[d] = true;
-                            changed = true;
-                        }
+                    } else if !self.saturated[d] && self.stored[d] + gain[d] > self.volume[d] {
+                        self.saturated[d] = true;
+                        changed = true;
                     }
                 }
+                self.gain = gain;
                 if !changed {
                     break;
                 }
@@ -833,28 +917,34 @@ impl PoreNetwork {
             let target = self.volume[d] * (1.0 + pb / kf);
             self.injected += target - self.stored[d];
             self.stored[d] = target;
+            self.injected_store[d] = target;
             self.pressure[d] = pb;
         }
     }
 
-    /// Net inflow of domain `d` in `dt` with the pressures `p_flux`.
-    fn net_inflow(&self, d: u32, dt: f64, q_in: f64) -> f64 {
-        let mut g = if d == self.borehole { q_in * dt } else { 0.0 };
+    /// Net inflow of every domain in `dt` with the pressures `p_flux`, into `gain`.
+    fn net_inflows(&self, dt: f64, q_in: f64, gain: &mut Vec<f64>) {
+        gain.clear();
+        gain.resize(self.stored.len(), 0.0);
+        if self.borehole != NONE {
+            gain[self.borehole as usize] += q_in * dt;
+        }
         for e in 0..self.chan_a.len() {
             let (a, b) = (self.chan_a[e], self.chan_b[e]);
-            if a == d && b != NONE {
-                g += self.conductance[e] * (self.p_flux[b as usize] - self.p_flux[d as usize]) * dt;
-            } else if b == d {
-                g += self.conductance[e] * (self.p_flux[a as usize] - self.p_flux[d as usize]) * dt;
-            } else if a == d {
-                if let Boundary::Drained { pressure_pa } =
-                    self.params.boundaries.side(self.chan_side[e])
-                {
-                    g += self.conductance[e] * (pressure_pa - self.p_flux[d as usize]) * dt;
-                }
+            if a == NONE {
+                continue;
+            }
+            let c = self.conductance[e] * dt;
+            if b != NONE {
+                let q = c * (self.p_flux[a as usize] - self.p_flux[b as usize]);
+                gain[a as usize] -= q;
+                gain[b as usize] += q;
+            } else if let Boundary::Drained { pressure_pa } =
+                self.params.boundaries.side(self.chan_side[e])
+            {
+                gain[a as usize] += c * (pressure_pa - self.p_flux[a as usize]);
             }
         }
-        g
     }
 
     /// One backward-Euler solve over the implicit, saturated domains; the others are known.
@@ -1003,6 +1093,11 @@ impl PoreNetwork {
                 pressure_pa: self.pressure[d as usize],
                 volume_m3: self.volume[d as usize],
                 stored_m3: self.stored[d as usize],
+                injected_fraction: if self.stored[d as usize] > 0.0 {
+                    (self.injected_store[d as usize] / self.stored[d as usize]).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                },
                 borehole: d == self.borehole,
             })
             .collect()
@@ -1108,6 +1203,9 @@ impl Stage for PoreNetwork {
     }
 
     fn run(&mut self, state: &mut State) -> Result<(), StageError> {
+        if !self.handle.enabled() {
+            return Ok(());
+        }
         if !self.started {
             self.initialise(state);
         }

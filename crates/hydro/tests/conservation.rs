@@ -109,8 +109,17 @@ proptest! {
         let mut rebuilds_seen = 0;
         for step in 0..60 {
             state.clock.dt_s = 10f64.powf(rng.random_range(-8.0..-4.0));
-            net.run(&mut state).unwrap();
+            if let Err(e) = net.run(&mut state) {
+                if std::env::var("HYDRO_DEBUG").is_ok() {
+                    let t = net.topology();
+                    for d in 0..t.domain_count() {
+                        eprintln!("d {d}: V {:e} S {:e} P {:e} n {}", net.volumes()[d], net.stored()[d], net.pressures()[d], t.domain_half_edges(d as u32).len());
+                    }
+                }
+                panic!("{e}");
+            }
             let out = handle.get();
+            if std::env::var("HYDRO_DEBUG").is_ok() { eprintln!("step {step}: rebuilds {} max P {:e} released {:e} dt {:e} upd {:?} imp {}", out.rebuilds, out.max_pressure_pa, out.released_m3, state.clock.dt_s, out.update, out.implicit_domains); }
             prop_assert!(out.mass_balance_error().abs() < 1e-9,
                 "step {step}: balance error {:e}", out.mass_balance_error());
             for &p in net.pressures() {

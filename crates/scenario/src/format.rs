@@ -151,6 +151,15 @@ pub enum Setup {
     Biaxial(Biaxial),
     /// A bonded disk split between platens: Brazilian strength, size effect, toughness.
     Brazilian(Brazilian),
+    /// Steady flow through a bonded specimen: network permeability (Darcy), and the exact check
+    /// on a hexagonal packing.
+    DarcyPermeability(DarcyPermeability),
+    /// Fluid injected into a borehole in confined bonded granite: breakdown and the fracture.
+    Hydrofrac(Hydrofrac),
+    /// The study's viscosity x aperture sweep of `Hydrofrac`, run in parallel.
+    HydrofracViscosity(HydrofracViscosity),
+    /// Borehole pressure ramps at several strain rates: initiation pressure against rate.
+    HydrofracLoadingRate(HydrofracLoadingRate),
 }
 
 impl Setup {
@@ -167,6 +176,10 @@ impl Setup {
             Setup::Ucs(_) => "Ucs",
             Setup::Biaxial(_) => "Biaxial",
             Setup::Brazilian(_) => "Brazilian",
+            Setup::DarcyPermeability(_) => "DarcyPermeability",
+            Setup::Hydrofrac(_) => "Hydrofrac",
+            Setup::HydrofracViscosity(_) => "HydrofracViscosity",
+            Setup::HydrofracLoadingRate(_) => "HydrofracLoadingRate",
         }
     }
 }
@@ -497,6 +510,142 @@ pub struct Brazilian {
     pub reference_size_exponent: f64,
 }
 
+/// The exact check of `darcy-permeability`: a regular hexagonal packing of equal bonded disks.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HexCheck {
+    /// Disks per row (>= 8).
+    pub columns: usize,
+    /// Rows (>= 4).
+    pub rows: usize,
+    /// Disk radius, m (> 0).
+    pub radius_m: f64,
+}
+
+/// `darcy-permeability` parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DarcyPermeability {
+    /// The rock.
+    #[serde(default)]
+    pub rock: Rock,
+    /// A RON file holding the rock, relative to the scenario file's directory.
+    #[serde(default)]
+    pub rock_file: Option<String>,
+    /// The specimen (first seed).
+    pub specimen: LabSpecimens,
+    /// Fluid (its `initial_aperture_m` is replaced by each of `apertures_m`).
+    #[serde(default)]
+    pub fluid: hfdem_hydro::FluidParams,
+    /// Initial apertures w0 to test, m (each > 0).
+    pub apertures_m: Vec<f64>,
+    /// Inlet minus outlet pressure, Pa (> 0); flow from left to right, top and bottom sealed.
+    pub pressure_difference_pa: f64,
+    /// The exact check.
+    pub hex: HexCheck,
+    /// Relative tolerance of the hexagonal packing's permeability against its closed form (> 0).
+    pub hex_tolerance: f64,
+    /// Largest relative mass-balance error (> 0).
+    pub mass_tolerance: f64,
+}
+
+/// Where the tensile strength `T` of the breakdown references comes from.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum TensionSource {
+    /// A given value.
+    Given {
+        /// T, Pa (> 0).
+        tensile_strength_pa: f64,
+    },
+    /// A direct tension test of the same rock (the first seed of `specimen`).
+    DirectTension {
+        /// The tension specimens.
+        specimen: LabSpecimens,
+        /// Strain rate of the grips, 1/s (> 0).
+        strain_rate_1_s: f64,
+        /// Grip depth, largest radii (> 0).
+        grip_depth_radii: f64,
+    },
+}
+
+/// `hydrofrac` parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Hydrofrac {
+    /// The rock.
+    #[serde(default)]
+    pub rock: Rock,
+    /// A RON file holding the rock, relative to the scenario file's directory.
+    #[serde(default)]
+    pub rock_file: Option<String>,
+    /// The block (a square genesis box; the first seed).
+    pub specimen: LabSpecimens,
+    /// Borehole radius, m (> 2 R_max and < a quarter of the block).
+    pub borehole_radius_m: f64,
+    /// Vertical confining stress sigma_max, Pa (> 0).
+    pub sigma_max_pa: f64,
+    /// Horizontal confining stress sigma_min, Pa (> 0, <= sigma_max).
+    pub sigma_min_pa: f64,
+    /// The fluid.
+    #[serde(default)]
+    pub fluid: hfdem_hydro::FluidParams,
+    /// Pressure update.
+    #[serde(default)]
+    pub update: hfdem_hydro::FluidUpdate,
+    /// How the borehole is loaded.
+    pub injection: hfdem_hydro::BoreholeLoading,
+    /// Injection stops after this time at the latest, s (> 0).
+    pub max_injection_time_s: f64,
+    /// After the peak, the run stops once the borehole pressure has fallen by this fraction of
+    /// it, in (0, 1).
+    pub stop_pressure_drop: f64,
+    /// The run also stops once the fracture tip is this fraction of the half block from the
+    /// centre, in (0, 1].
+    pub stop_tip_fraction: f64,
+    /// Samples of the borehole pressure every this many steps (>= 1).
+    pub sample_every_steps: u64,
+    /// Source of T for the breakdown references.
+    pub tension: TensionSource,
+    /// Poisson's ratio for Haimson-Fairhurst, in [0, 0.5).
+    pub poisson_ratio: f64,
+    /// Biot coefficient for Haimson-Fairhurst, in [0, 1].
+    pub biot_coefficient: f64,
+    /// Relative tolerance of the breakdown pressure against Hubbert-Willis (> 0).
+    pub breakdown_tolerance: f64,
+    /// Largest angle between the crack cloud's axis and sigma_max, degrees (> 0).
+    pub orientation_tolerance_deg: f64,
+}
+
+/// `hydrofrac-viscosity` parameters: every viscosity with every aperture.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HydrofracViscosity {
+    /// The case each point runs (its fluid viscosity and aperture replaced).
+    pub base: Hydrofrac,
+    /// Viscosities, Pa s (each > 0).
+    pub viscosities_pa_s: Vec<f64>,
+    /// Initial apertures w0, m (each >= 0).
+    pub apertures_m: Vec<f64>,
+}
+
+/// `hydrofrac-loading-rate` parameters: pressure ramps `dP/dt = E eps_dot`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HydrofracLoadingRate {
+    /// The case each rate runs (its injection replaced by a ramp).
+    pub base: Hydrofrac,
+    /// Strain rates, 1/s (each > 0).
+    pub strain_rates_1_s: Vec<f64>,
+    /// Pressure at the start of each ramp, Pa (>= 0).
+    pub ramp_start_pa: f64,
+    /// Young's modulus of the rock (the `ucs` case's), Pa (> 0): `dP/dt = E eps_dot`.
+    pub young_modulus_pa: f64,
+    /// Fracture toughness K_Ic for Kipp et al. (1980), Pa m^0.5 (> 0).
+    pub fracture_toughness_pa_m05: f64,
+    /// The study's initiation pressures `(rate, P)`, 1/s and Pa.
+    pub reference_pressures: Vec<(f64, f64)>,
+}
+
 fn default_true() -> bool {
     true
 }
@@ -539,34 +688,38 @@ impl Check<'_> {
 /// The fluid fields of the immersed cases: a finite density >= 0, and a sphere when the drag
 /// (a sphere's law) is on.
 /// The rock, genesis and seeds of a lab case.
-fn lab_checks(c: &mut Check, rock: &Rock, sp: &LabSpecimens) {
+fn lab_checks(c: &mut Check, prefix: &str, rock: &Rock, sp: &LabSpecimens) {
     c.positive(
-        "setup.rock.contact_modulus_pa",
+        &format!("{prefix}.rock.contact_modulus_pa"),
         rock.contact_modulus_pa,
         " Pa",
     );
     c.positive(
-        "setup.rock.contact_stiffness_ratio",
+        &format!("{prefix}.rock.contact_stiffness_ratio"),
         rock.contact_stiffness_ratio,
         "",
     );
     c.range(
-        "setup.rock.friction",
+        &format!("{prefix}.rock.friction"),
         rock.friction,
         rock.friction >= 0.0,
         ">= 0",
     );
-    c.positive("setup.rock.density_kg_m3", rock.density_kg_m3, " kg/m^3");
+    c.positive(
+        &format!("{prefix}.rock.density_kg_m3"),
+        rock.density_kg_m3,
+        " kg/m^3",
+    );
     c.range(
-        "setup.rock.bond_gap_ratio",
+        &format!("{prefix}.rock.bond_gap_ratio"),
         rock.bond_gap_ratio,
         (0.0..=0.5).contains(&rock.bond_gap_ratio),
         "[0, 0.5]",
     );
-    c.unit_interval("setup.rock.local_damping", rock.local_damping);
+    c.unit_interval(&format!("{prefix}.rock.local_damping"), rock.local_damping);
     if let Err(hfdem_bonds::BondError::Parameter { name, value, range }) = rock.bonds.validate() {
         c.0.push(FieldError {
-            path: format!("setup.rock.bonds.{name}"),
+            path: format!("{prefix}.rock.bonds.{name}"),
             value: format!("{value}"),
             valid: range.into(),
         });
@@ -578,28 +731,28 @@ fn lab_checks(c: &mut Check, rock: &Rock, sp: &LabSpecimens) {
     }) = sp.genesis.validate()
     {
         c.0.push(FieldError {
-            path: format!("setup.specimen.genesis.{field}"),
+            path: format!("{prefix}.specimen.genesis.{field}"),
             value: format!("{value}"),
             valid: range,
         });
     }
     if sp.seeds.is_empty() {
         c.0.push(FieldError {
-            path: "setup.specimen.seeds".into(),
+            path: format!("{prefix}.specimen.seeds"),
             value: "[]".into(),
             valid: "at least one seed".into(),
         });
     }
     if sp.file.trim().is_empty() {
         c.0.push(FieldError {
-            path: "setup.specimen.file".into(),
+            path: format!("{prefix}.specimen.file"),
             value: "\"\"".into(),
             valid: "a file path, e.g. \"specimens/ucs-{seed}.json\"".into(),
         });
     }
     if sp.seeds.len() > 1 && !sp.file.contains("{seed}") {
         c.0.push(FieldError {
-            path: "setup.specimen.file".into(),
+            path: format!("{prefix}.specimen.file"),
             value: format!("{:?}", sp.file),
             valid: "a path with {seed} when there are several seeds".into(),
         });
@@ -620,6 +773,141 @@ fn fluid_checks(c: &mut Check, fluid_drag: bool, rho_f: f64, shape: ParticleShap
             valid: "Sphere when setup.fluid_drag is true (the drag law is a sphere's)".into(),
         });
     }
+}
+
+/// The fluid block of a hydraulic case, through the stage's own range checks.
+fn fluid_param_checks(c: &mut Check, path: &str, f: &hfdem_hydro::FluidParams) {
+    let p = hfdem_hydro::HydroParams::new(f.clone());
+    if let Err(msg) = p.validate() {
+        // the stage's message names the field (`fluid.x = v is outside ...`)
+        let (field, rest) = msg.split_once(" = ").unwrap_or((&msg, ""));
+        let field = field.trim_start_matches("fluid.");
+        let (value, valid) = rest
+            .split_once(" is outside the valid range ")
+            .unwrap_or((rest, ""));
+        c.0.push(FieldError {
+            path: format!("{path}.{field}"),
+            value: value.into(),
+            valid: valid.into(),
+        });
+    }
+}
+
+/// The checks of a `Hydrofrac` set-up at `path`.
+fn hydrofrac_checks(c: &mut Check, path: &str, s: &Hydrofrac) {
+    lab_checks(c, path, &s.rock, &s.specimen);
+    fluid_param_checks(c, &format!("{path}.fluid"), &s.fluid);
+    let g = &s.specimen.genesis;
+    let rmax = g.radii.max_radius_m();
+    let side = g.width_m.min(g.height_m);
+    c.range(
+        &format!("{path}.borehole_radius_m"),
+        s.borehole_radius_m,
+        s.borehole_radius_m > 2.0 * rmax && s.borehole_radius_m < 0.25 * side,
+        &format!(
+            "({:.4e}, {:.4e}) m: more than 2 R_max, less than a quarter of the block",
+            2.0 * rmax,
+            0.25 * side
+        ),
+    );
+    c.positive(&format!("{path}.sigma_max_pa"), s.sigma_max_pa, " Pa");
+    c.range(
+        &format!("{path}.sigma_min_pa"),
+        s.sigma_min_pa,
+        s.sigma_min_pa > 0.0 && s.sigma_min_pa <= s.sigma_max_pa,
+        "(0, sigma_max_pa] Pa",
+    );
+    let mut hp = hfdem_hydro::HydroParams::new(s.fluid.clone());
+    hp.borehole = Some(hfdem_hydro::Borehole {
+        centre_m: DVec2::ZERO,
+        loading: s.injection.clone(),
+    });
+    if let Err(msg) = hp.validate() {
+        if msg.starts_with("borehole") {
+            c.0.push(FieldError {
+                path: format!("{path}.injection"),
+                value: msg.clone(),
+                valid: "see the message".into(),
+            });
+        }
+    }
+    c.positive(
+        &format!("{path}.max_injection_time_s"),
+        s.max_injection_time_s,
+        " s",
+    );
+    c.range(
+        &format!("{path}.stop_pressure_drop"),
+        s.stop_pressure_drop,
+        s.stop_pressure_drop > 0.0 && s.stop_pressure_drop < 1.0,
+        "(0, 1)",
+    );
+    c.range(
+        &format!("{path}.stop_tip_fraction"),
+        s.stop_tip_fraction,
+        s.stop_tip_fraction > 0.0 && s.stop_tip_fraction <= 1.0,
+        "(0, 1]",
+    );
+    c.range(
+        &format!("{path}.sample_every_steps"),
+        s.sample_every_steps as f64,
+        s.sample_every_steps >= 1,
+        ">= 1",
+    );
+    match &s.tension {
+        TensionSource::Given {
+            tensile_strength_pa,
+        } => c.positive(
+            &format!("{path}.tension.tensile_strength_pa"),
+            *tensile_strength_pa,
+            " Pa",
+        ),
+        TensionSource::DirectTension {
+            specimen,
+            strain_rate_1_s,
+            grip_depth_radii,
+        } => {
+            if specimen.seeds.is_empty() {
+                c.0.push(FieldError {
+                    path: format!("{path}.tension.specimen.seeds"),
+                    value: "[]".into(),
+                    valid: "at least one seed".into(),
+                });
+            }
+            c.positive(
+                &format!("{path}.tension.strain_rate_1_s"),
+                *strain_rate_1_s,
+                " 1/s",
+            );
+            c.positive(
+                &format!("{path}.tension.grip_depth_radii"),
+                *grip_depth_radii,
+                "",
+            );
+        }
+    }
+    c.range(
+        &format!("{path}.poisson_ratio"),
+        s.poisson_ratio,
+        (0.0..0.5).contains(&s.poisson_ratio),
+        "[0, 0.5)",
+    );
+    c.range(
+        &format!("{path}.biot_coefficient"),
+        s.biot_coefficient,
+        (0.0..=1.0).contains(&s.biot_coefficient),
+        "[0, 1]",
+    );
+    c.positive(
+        &format!("{path}.breakdown_tolerance"),
+        s.breakdown_tolerance,
+        "",
+    );
+    c.positive(
+        &format!("{path}.orientation_tolerance_deg"),
+        s.orientation_tolerance_deg,
+        " deg",
+    );
 }
 
 impl Scenario {
@@ -928,14 +1216,14 @@ impl Scenario {
                 c.positive("setup.collapse_tolerance", s.collapse_tolerance, "");
             }
             Setup::DirectTension(s) => {
-                lab_checks(&mut c, &s.rock, &s.specimen);
+                lab_checks(&mut c, "setup", &s.rock, &s.specimen);
                 c.positive("setup.strain_rate_1_s", s.strain_rate_1_s, " 1/s");
                 c.positive("setup.grip_depth_radii", s.grip_depth_radii, "");
                 c.positive("setup.reference_ratio", s.reference_ratio, "");
                 c.positive("setup.tolerance", s.tolerance, "");
             }
             Setup::Ucs(s) => {
-                lab_checks(&mut c, &s.rock, &s.specimen);
+                lab_checks(&mut c, "setup", &s.rock, &s.specimen);
                 c.positive("setup.strain_rate_1_s", s.strain_rate_1_s, " 1/s");
                 c.positive("setup.grip_depth_radii", s.grip_depth_radii, "");
                 let (a, b) = s.ucs_over_tension_range;
@@ -947,7 +1235,7 @@ impl Scenario {
                 );
             }
             Setup::Biaxial(s) => {
-                lab_checks(&mut c, &s.rock, &s.specimen);
+                lab_checks(&mut c, "setup", &s.rock, &s.specimen);
                 c.positive("setup.strain_rate_1_s", s.strain_rate_1_s, " 1/s");
                 if s.confinements_pa.len() < 2 {
                     c.0.push(FieldError {
@@ -961,7 +1249,7 @@ impl Scenario {
                 }
             }
             Setup::Brazilian(s) => {
-                lab_checks(&mut c, &s.rock, &s.specimen);
+                lab_checks(&mut c, "setup", &s.rock, &s.specimen);
                 c.positive("setup.strain_rate_1_s", s.strain_rate_1_s, " 1/s");
                 let rmax = s.specimen.genesis.radii.max_radius_m();
                 if s.diameters_m.is_empty() {
@@ -989,6 +1277,92 @@ impl Scenario {
                 if let Some(e) = s.young_modulus_pa {
                     c.positive("setup.young_modulus_pa", e, " Pa");
                 }
+            }
+            Setup::DarcyPermeability(s) => {
+                lab_checks(&mut c, "setup", &s.rock, &s.specimen);
+                fluid_param_checks(&mut c, "setup.fluid", &s.fluid);
+                if s.apertures_m.is_empty() {
+                    c.0.push(FieldError {
+                        path: "setup.apertures_m".into(),
+                        value: "[]".into(),
+                        valid: "at least one aperture > 0 m".into(),
+                    });
+                }
+                for (k, &w) in s.apertures_m.iter().enumerate() {
+                    c.range(
+                        &format!("setup.apertures_m[{k}]"),
+                        w,
+                        w > 0.0 && w <= 1e-3,
+                        "(0, 1e-3] m",
+                    );
+                }
+                c.positive(
+                    "setup.pressure_difference_pa",
+                    s.pressure_difference_pa,
+                    " Pa",
+                );
+                c.range(
+                    "setup.hex.columns",
+                    s.hex.columns as f64,
+                    s.hex.columns >= 8,
+                    ">= 8",
+                );
+                c.range("setup.hex.rows", s.hex.rows as f64, s.hex.rows >= 4, ">= 4");
+                c.positive("setup.hex.radius_m", s.hex.radius_m, " m");
+                c.positive("setup.hex_tolerance", s.hex_tolerance, "");
+                c.positive("setup.mass_tolerance", s.mass_tolerance, "");
+            }
+            Setup::Hydrofrac(s) => hydrofrac_checks(&mut c, "setup", s),
+            Setup::HydrofracViscosity(s) => {
+                hydrofrac_checks(&mut c, "setup.base", &s.base);
+                if s.viscosities_pa_s.is_empty() || s.apertures_m.is_empty() {
+                    c.0.push(FieldError {
+                        path: "setup.viscosities_pa_s".into(),
+                        value: format!("{} x {}", s.viscosities_pa_s.len(), s.apertures_m.len()),
+                        valid: "at least one viscosity and one aperture".into(),
+                    });
+                }
+                for (k, &m) in s.viscosities_pa_s.iter().enumerate() {
+                    c.range(
+                        &format!("setup.viscosities_pa_s[{k}]"),
+                        m,
+                        (1e-12..=1e4).contains(&m),
+                        "1e-12 ..= 1e4 Pa s",
+                    );
+                }
+                for (k, &w) in s.apertures_m.iter().enumerate() {
+                    c.range(
+                        &format!("setup.apertures_m[{k}]"),
+                        w,
+                        (0.0..=1e-3).contains(&w),
+                        "0 ..= 1e-3 m",
+                    );
+                }
+            }
+            Setup::HydrofracLoadingRate(s) => {
+                hydrofrac_checks(&mut c, "setup.base", &s.base);
+                if s.strain_rates_1_s.is_empty() {
+                    c.0.push(FieldError {
+                        path: "setup.strain_rates_1_s".into(),
+                        value: "[]".into(),
+                        valid: "at least one rate > 0 1/s".into(),
+                    });
+                }
+                for (k, &r) in s.strain_rates_1_s.iter().enumerate() {
+                    c.positive(&format!("setup.strain_rates_1_s[{k}]"), r, " 1/s");
+                }
+                c.range(
+                    "setup.ramp_start_pa",
+                    s.ramp_start_pa,
+                    s.ramp_start_pa >= 0.0,
+                    ">= 0 Pa",
+                );
+                c.positive("setup.young_modulus_pa", s.young_modulus_pa, " Pa");
+                c.positive(
+                    "setup.fracture_toughness_pa_m05",
+                    s.fracture_toughness_pa_m05,
+                    " Pa m^0.5",
+                );
             }
         }
         errs

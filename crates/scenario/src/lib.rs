@@ -283,6 +283,7 @@ pub fn run_with(
         series: outcome.series,
         figures: outcome.figures,
         files: outcome.files,
+        maps: outcome.maps,
     };
     close(Some(&summary))?;
     Ok(summary)

@@ -118,6 +118,29 @@ pub struct CaseOutcome {
     pub figures: Vec<Figure>,
     /// Other files for the run directory (e.g. `cracks.csv`).
     pub files: Vec<OutputFile>,
+    /// Specimen maps (`cargo xtask run` draws each as `<name>.png`).
+    pub maps: Vec<MapFigure>,
+}
+
+/// A colour, `[r, g, b]`.
+pub type Colour = [u8; 3];
+
+/// A picture of the specimen a case declares: disks, filled polygons and coloured segments at
+/// equal scale (drawn in that order), with a legend.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct MapFigure {
+    /// File stem of its PNG.
+    pub name: String,
+    /// Title.
+    pub title: String,
+    /// Disks `(x, y, r)` in m and their fill.
+    pub disks: Vec<((f64, f64, f64), Colour)>,
+    /// Filled polygons (vertices in m).
+    pub polygons: Vec<(Vec<(f64, f64)>, Colour)>,
+    /// Segments `(a, b)` in m, colour, width in pixels.
+    pub segments: Vec<((f64, f64), (f64, f64), Colour, u32)>,
+    /// Legend entries.
+    pub legend: Vec<(String, Colour)>,
 }
 
 /// A file a case hands to the runner for the run directory.
@@ -399,6 +422,9 @@ pub struct RunSummary {
     /// The case's other files for the run directory (not in `summary.json`).
     #[serde(skip)]
     pub files: Vec<OutputFile>,
+    /// The case's specimen maps (not in `summary.json`: each is drawn as a PNG).
+    #[serde(skip)]
+    pub maps: Vec<MapFigure>,
 }
 
 impl RunSummary {

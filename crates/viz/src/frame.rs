@@ -163,7 +163,7 @@ fn union(a: [f64; 4], b: [f64; 4]) -> [f64; 4] {
     ]
 }
 
-fn extent(b: [f64; 4]) -> f64 {
+pub(crate) fn extent(b: [f64; 4]) -> f64 {
     (b[1] - b[0]).max(b[3] - b[2])
 }
 
@@ -204,7 +204,7 @@ fn auto_view(frame: &ParticleFrame, walls: &[Polyline]) -> Option<[f64; 4]> {
 
 /// Widens `v` about its centre so that `pw x ph` pixels show it at one scale; returns the view
 /// and the scale in pixels per metre.
-fn equal_scale(v: [f64; 4], pw: f64, ph: f64) -> ([f64; 4], f64) {
+pub(crate) fn equal_scale(v: [f64; 4], pw: f64, ph: f64) -> ([f64; 4], f64) {
     let (cx, cy) = (0.5 * (v[0] + v[1]), 0.5 * (v[2] + v[3]));
     let min_extent = 1e-12_f64.max(1e-9 * cx.abs().max(cy.abs()));
     let w = (v[1] - v[0]).max(min_extent);

@@ -19,12 +19,16 @@
 //! - **A convergence plot** ([`plot_loglog`]): one line with markers per metric, both axes
 //!   logarithmic, typically relative error against wall time, with dashed reference slopes.
 //!
+//! - **A specimen map** ([`render_map`]): disks, filled polygons (fluid domains) and coloured
+//!   segments (cracks, principal stress directions) at equal scale, with a legend.
+//!
 //! Reads: [`ParticleFrame`]s and [`Recording`]s (from `hfdem-record`), plain data for the plots.
 //! Writes: only the PNG file it is given.
 #![warn(missing_docs)]
 
 mod colour;
 mod frame;
+mod map;
 mod plot;
 
 pub use colour::{viridis, Rgb};
@@ -34,6 +38,7 @@ pub use frame::{
     BUILTIN_FIELDS,
 };
 pub use hfdem_record::{ParticleFrame, Recording};
+pub use map::{render_map, MapScene};
 pub use plot::{plot_loglog, plot_series, Axis, Corner, Curve, LineStyle, Plot};
 
 /// Default size of a frame picture, pixels.

@@ -125,6 +125,7 @@ pub fn run(
         series: vec![],
         figures: vec![],
         files: vec![],
+        maps: vec![],
     };
     Ok(out)
 }

@@ -159,6 +159,7 @@ pub fn run(
         .subsampled(MAX_SERIES_POINTS)],
         figures: vec![],
         files: vec![],
+        maps: vec![],
     })
 }
 

@@ -13,6 +13,7 @@ use std::sync::Arc;
 
 pub mod collision_pair;
 pub mod gravity_packing;
+pub mod hydro;
 pub mod lab;
 pub mod restitution_dry;
 pub mod restitution_wet;
@@ -66,6 +67,10 @@ pub fn run(sc: &Scenario, ctx: &mut CaseContext) -> Result<CaseOutcome, Scenario
         Setup::Ucs(s) => lab::ucs::run(sc, s, ctx),
         Setup::Biaxial(s) => lab::biaxial::run(sc, s, ctx),
         Setup::Brazilian(s) => lab::brazilian::run(sc, s, ctx),
+        Setup::DarcyPermeability(s) => hydro::darcy::run(sc, s, ctx),
+        Setup::Hydrofrac(s) => hydro::hydrofrac::run(sc, s, ctx),
+        Setup::HydrofracViscosity(s) => hydro::sweeps::run_viscosity(sc, s, ctx),
+        Setup::HydrofracLoadingRate(s) => hydro::sweeps::run_loading_rate(sc, s, ctx),
     }
 }
 

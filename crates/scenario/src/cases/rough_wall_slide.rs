@@ -146,5 +146,6 @@ pub fn run(
         ],
         figures: vec![],
         files: vec![],
+        maps: vec![],
     })
 }

@@ -1,0 +1,255 @@
+//! `darcy-permeability`: steady flow across a bonded specimen (inlet on the left, outlet on the
+//! right, top and bottom sealed) for each initial aperture; the network permeability from
+//! Darcy's law `k = Q mu W / (H t dP)` (T3.1-3.2) with W the specimen length along the flow and H
+//! its height; and the exact check on a regular hexagonal packing of equal disks, whose network
+//! permeability is `k = w0^3 / (24 sqrt(3) R)` (derived in `crates/hydro/tests/permeability.rs`).
+//!
+//! The skeleton is held still (no mechanics): a permeability test at the genesis stress.
+
+use crate::cases::lab::{genesis_for, resolve_rock, specimen, specimen_path};
+use crate::cases::CaseContext;
+use crate::error::ScenarioError;
+use crate::format::{DarcyPermeability, Scenario};
+use crate::report::{CaseOutcome, CurveStyle, Figure, Metric};
+use hfdem_bonds::{install_bonds, specimen::HexBlock, InstallOptions};
+use hfdem_core::{fingerprint, DVec2, Stage, State, BOND_THICKNESS_M};
+use hfdem_hydro::{
+    Boundaries, Boundary, FaceRole, FluidParams, FluidUpdate, HydroHandle, HydroParams,
+    HydroReadout, PoreNetwork,
+};
+
+/// A steady state of the network on a still skeleton: backward-Euler steps with a step far
+/// beyond the network's diffusion time until the flow out equals the flow in.
+pub fn steady_flow(
+    state: &mut State,
+    fluid: FluidParams,
+    dp: f64,
+) -> Result<(PoreNetwork, HydroReadout, f64), ScenarioError> {
+    let mut hp = HydroParams::new(fluid);
+    hp.update = FluidUpdate::Implicit;
+    hp.pressure_forces = false;
+    hp.boundaries = Boundaries {
+        left: Boundary::Drained { pressure_pa: dp },
+        right: Boundary::Drained { pressure_pa: 0.0 },
+        ..Boundaries::sealed()
+    };
+    let handle = HydroHandle::default();
+    let mut net = PoreNetwork::new(hp).with_handle(handle.clone());
+    let err = |e: hfdem_core::StageError| ScenarioError::Setup(e.to_string());
+    net.setup(state).map_err(err)?;
+    state.clock.dt_s = 1e9;
+    let (mut last_out, mut last_in) = (0.0, 0.0);
+    let mut q = f64::NAN;
+    for _ in 0..40 {
+        net.run(state)
+            .map_err(|e| ScenarioError::Unstable(e.to_string()))?;
+        let r = handle.get();
+        let (qo, qi) = (
+            (r.outflow_m3 - last_out) / state.clock.dt_s,
+            (r.inflow_m3 - last_in) / state.clock.dt_s,
+        );
+        last_out = r.outflow_m3;
+        last_in = r.inflow_m3;
+        state.clock.time_s += state.clock.dt_s;
+        state.clock.step += 1;
+        q = qo;
+        if qo > 0.0 && ((qo - qi) / qo).abs() < 1e-9 {
+            break;
+        }
+    }
+    Ok((net, handle.get(), q))
+}
+
+/// Domain centroids (mean of the polygon's centres).
+fn centroids(net: &PoreNetwork, state: &State) -> Vec<DVec2> {
+    let t = net.topology();
+    let p = &state.particles.position;
+    (0..t.domain_count() as u32)
+        .map(|d| {
+            let hs = t.domain_half_edges(d);
+            hs.iter().map(|&h| p[t.origin(h) as usize]).sum::<DVec2>() / hs.len() as f64
+        })
+        .collect()
+}
+
+/// The hexagonal packing's permeability from the interior pressure gradient and the flux
+/// through the mid-line, and the largest departure of the interior field from a line, Pa.
+fn hex_permeability(
+    net: &PoreNetwork,
+    state: &State,
+    fluid: &FluidParams,
+    height: f64,
+) -> (f64, f64) {
+    let cs = centroids(net, state);
+    let p = net.pressures();
+    let (xmin, xmax) = cs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, c| {
+        (a.0.min(c.x), a.1.max(c.x))
+    });
+    let w = xmax - xmin;
+    let pts: Vec<(f64, f64)> = cs
+        .iter()
+        .zip(p)
+        .filter(|(c, _)| c.x > xmin + 0.3 * w && c.x < xmin + 0.7 * w)
+        .map(|(c, &pr)| (c.x, pr))
+        .collect();
+    let x: Vec<f64> = pts.iter().map(|q| q.0).collect();
+    let y: Vec<f64> = pts.iter().map(|q| q.1).collect();
+    let (a, b) = crate::cases::lab::fit_line(&x, &y);
+    let worst = pts
+        .iter()
+        .map(|q| (q.1 - (a + b * q.0)).abs())
+        .fold(0.0, f64::max);
+    // flux through the mid-line from the channels that cross it
+    let t = net.topology();
+    let x_mid = 0.5 * (xmin + xmax) + 1e-9 * w;
+    let r = state.particles.radius[0];
+    let c = fluid.initial_aperture_m.powi(3) * BOND_THICKNESS_M
+        / (12.0 * fluid.viscosity_pa_s * 2.0 * r);
+    let mut q = 0.0;
+    for e in 0..t.edge_count() as u32 {
+        if let (FaceRole::Domain(da), FaceRole::Domain(db)) =
+            (t.role_of(2 * e), t.role_of(2 * e + 1))
+        {
+            let (xa, xb) = (cs[da as usize].x, cs[db as usize].x);
+            let (pa, pb) = (p[da as usize], p[db as usize]);
+            if xa < x_mid && xb >= x_mid {
+                q += c * (pa - pb);
+            } else if xb < x_mid && xa >= x_mid {
+                q += c * (pb - pa);
+            }
+        }
+    }
+    (
+        fluid.viscosity_pa_s * q / (height * BOND_THICKNESS_M * -b),
+        worst,
+    )
+}
+
+/// Runs the case.
+pub fn run(
+    _sc: &Scenario,
+    s: &DarcyPermeability,
+    ctx: &mut CaseContext,
+) -> Result<CaseOutcome, ScenarioError> {
+    let rock = resolve_rock(&s.rock, &s.rock_file, ctx)?;
+    let seed = s.specimen.seeds[0];
+    let g = genesis_for(&s.specimen, seed);
+    let path = specimen_path(ctx, &s.specimen, seed, None);
+    let sp = specimen(&rock, &g, &path, None)?;
+    let size = sp.packing.box_size_m;
+    let mut out = CaseOutcome {
+        particles: sp.state.particles.len(),
+        fingerprint: fingerprint(&sp.state.particles),
+        ..Default::default()
+    };
+    let mut fig = Figure::new(
+        "permeability",
+        "network permeability of the bonded specimen against the initial aperture",
+        ("w0", "m"),
+        ("k", "m^2"),
+    )
+    .log_x()
+    .log_y();
+    let mut points = Vec::new();
+    let n = s.apertures_m.len();
+    for (k, &w0) in s.apertures_m.iter().enumerate() {
+        let mut state = sp.state.clone();
+        let fluid = FluidParams {
+            initial_aperture_m: w0,
+            ..s.fluid.clone()
+        };
+        let (net, r, q) = steady_flow(&mut state, fluid, s.pressure_difference_pa)?;
+        let perm = q * s.fluid.viscosity_pa_s * size.x
+            / (size.y * BOND_THICKNESS_M * s.pressure_difference_pa);
+        out.metrics
+            .push(Metric::info(format!("k (w0 = {w0:e} m)"), "m^2", perm));
+        out.metrics.push(Metric::info(
+            format!("flow rate Q (w0 = {w0:e} m)"),
+            "m^3/s",
+            q,
+        ));
+        out.metrics.push(Metric::checked(
+            format!("mass balance error (w0 = {w0:e} m)"),
+            "-",
+            r.mass_balance_error(),
+            0.0,
+            s.mass_tolerance,
+        ));
+        out.metrics.push(Metric::info(
+            format!("domains (w0 = {w0:e} m)"),
+            "-",
+            net.topology().domain_count() as f64,
+        ));
+        points.push((w0, perm));
+        out.steps += state.clock.step;
+        ctx.progress((k + 1) as f64 / (n + 1) as f64);
+    }
+    // k ~ w0^3 between the apertures
+    if points.len() >= 2 {
+        let (a, b) = (points[0], points[points.len() - 1]);
+        out.metrics.push(Metric::checked(
+            "exponent of k against w0 (cubic law: 3)",
+            "-",
+            (b.1 / a.1).ln() / (b.0 / a.0).ln(),
+            3.0,
+            0.05,
+        ));
+    }
+    fig = fig.curve("bonded specimen", CurveStyle::Points, points.clone());
+    // the exact check
+    let h = s.hex;
+    let mut hex = State::new(vec![crate::cases::lab::rock_material(&rock)]);
+    HexBlock {
+        columns: h.columns,
+        rows: h.rows,
+        radius_m: h.radius_m,
+        origin: DVec2::ZERO,
+        material: 0,
+    }
+    .push(&mut hex, rock.density_kg_m3);
+    install_bonds(
+        &mut hex,
+        &rock.bonds,
+        &InstallOptions {
+            gap_tolerance_m: 1e-9 * h.radius_m,
+            seed: 1,
+        },
+    )
+    .map_err(|e| ScenarioError::Setup(format!("setup.hex: {e}")))?;
+    let w0 = s.apertures_m[0];
+    let fluid = FluidParams {
+        initial_aperture_m: w0,
+        ..s.fluid.clone()
+    };
+    let (net, _, _) = steady_flow(&mut hex, fluid.clone(), s.pressure_difference_pa)?;
+    let height = (h.rows as f64 - 1.0) * 3f64.sqrt() * h.radius_m;
+    let (k_net, worst) = hex_permeability(&net, &hex, &fluid, height);
+    let k_exact = w0.powi(3) / (24.0 * 3f64.sqrt() * h.radius_m);
+    out.metrics.push(Metric::checked(
+        format!("hexagonal packing k vs w0^3 / (24 sqrt(3) R) (w0 = {w0:e} m)"),
+        "m^2",
+        k_net,
+        k_exact,
+        s.hex_tolerance,
+    ));
+    out.metrics.push(Metric::info(
+        "hexagonal packing: interior field's largest departure from linear (fraction of dP)",
+        "-",
+        worst / s.pressure_difference_pa,
+    ));
+    let r_mean = sp.state.particles.radius.iter().sum::<f64>() / sp.state.particles.len() as f64;
+    fig = fig.curve(
+        format!(
+            "hexagonal packing closed form, R = mean radius {:.3} mm",
+            r_mean * 1e3
+        ),
+        CurveStyle::Line,
+        points
+            .iter()
+            .map(|&(w, _)| (w, w.powi(3) / (24.0 * 3f64.sqrt() * r_mean)))
+            .collect(),
+    );
+    out.figures.push(fig);
+    ctx.progress(1.0);
+    Ok(out)
+}

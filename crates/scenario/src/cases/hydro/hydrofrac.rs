@@ -1,0 +1,296 @@
+//! `hydrofrac`: fluid injected into a borehole in bonded granite under biaxial confinement
+//! (sigma_max vertical, sigma_min horizontal), the pore network carrying it into the cracks it
+//! opens.
+//!
+//! References: Hubbert & Willis (1957) for an impermeable rock, `P_b = 3 sigma_min - sigma_max
+//! + T - P0` (T1.9); Haimson & Fairhurst (1967) for a penetrating fluid,
+//! `P_b = (3 sigma_min - sigma_max + T - 2 eta P0) / (2 (1 - eta))`,
+//! `eta = alpha (1 - 2 nu) / (2 (1 - nu))` (the form of Zoback, Reservoir Geomechanics, eq. 7.6);
+//! `T` from a direct tension test of the same rock. The fracture should grow parallel to
+//! sigma_max.
+
+use super::{
+    arms, crack_axis, crack_map, extent_along, final_fingerprint, inject, stress_map,
+    tensile_strength, tip_speed, Injection,
+};
+use crate::cases::CaseContext;
+use crate::error::ScenarioError;
+use crate::format::{Hydrofrac, Scenario};
+use crate::report::{CaseOutcome, Metric, OutputFile, Series, MAX_SERIES_POINTS};
+use hfdem_bonds::write_crack_csv;
+use hfdem_core::CrackKind;
+
+/// Breakdown references `(Hubbert-Willis, Haimson-Fairhurst)` with zero initial pore pressure.
+pub fn breakdown_references(s: &Hydrofrac, t: f64) -> (f64, f64) {
+    let hw = 3.0 * s.sigma_min_pa - s.sigma_max_pa + t;
+    let nu = s.poisson_ratio;
+    let eta = s.biot_coefficient * (1.0 - 2.0 * nu) / (2.0 * (1.0 - nu));
+    (hw, hw / (2.0 * (1.0 - eta)))
+}
+
+/// What the analysis of one injection found.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FractureFigures {
+    /// Peak borehole pressure, Pa.
+    pub breakdown_pa: f64,
+    /// Borehole pressure at the first crack, Pa.
+    pub initiation_pa: f64,
+    /// Angle between the crack cloud's axis and sigma_max, degrees (NaN: fewer than 3 cracks).
+    pub angle_to_sigma_max_deg: f64,
+    /// Tip-to-tip fracture length, m.
+    pub length_m: f64,
+    /// Tip-to-tip extent of the fluid-filled domains along the fracture, m.
+    pub wetted_length_m: f64,
+    /// Tip speed, m/s.
+    pub speed_m_s: f64,
+    /// Arms of the crack pattern (2: one straight fracture).
+    pub arms: usize,
+    /// Tensile and shear cracks of the injection.
+    pub tensile: u64,
+    /// Shear cracks.
+    pub shear: u64,
+    /// Drop of the borehole pressure from its peak to the end, fraction of the peak.
+    pub pressure_drop: f64,
+    /// Pressure at the end over the pressure at breakdown minus 1 (rising: > 0).
+    pub final_over_peak: f64,
+}
+
+/// A domain counts as filled with the injected fluid when at least this fraction of its fluid
+/// came in through the borehole.
+pub const WET_FRACTION: f64 = 0.5;
+
+/// Measures the fracture an injection left.
+pub fn analyse(inj: &Injection) -> FractureFigures {
+    let cracks = inj.injection_cracks();
+    let centre = inj.centre;
+    let (axis, mean, angle) =
+        crack_axis(cracks).unwrap_or((hfdem_core::DVec2::Y, centre, f64::NAN));
+    let band = 4.0 * inj.r_max_m;
+    let length = extent_along(
+        cracks.iter().map(|c| c.location_m),
+        mean,
+        axis,
+        f64::INFINITY,
+    );
+    let wetted = extent_along(
+        inj.domains
+            .iter()
+            .filter(|d| !d.borehole && d.injected_fraction >= WET_FRACTION)
+            .map(|d| d.polygon.iter().copied().sum::<hfdem_core::DVec2>() / d.polygon.len() as f64),
+        mean,
+        axis,
+        band,
+    );
+    let tensile = cracks
+        .iter()
+        .filter(|c| c.kind == CrackKind::Tensile)
+        .count() as u64;
+    let last = inj.samples.last().map_or(f64::NAN, |s| s.pressure_pa);
+    let last = if last.is_finite() { last } else { 0.0 };
+    FractureFigures {
+        breakdown_pa: inj.peak.0,
+        initiation_pa: inj.initiation.0,
+        angle_to_sigma_max_deg: angle,
+        length_m: length,
+        wetted_length_m: wetted,
+        speed_m_s: tip_speed(cracks, centre),
+        arms: arms(cracks, centre, borehole_radius(inj) + 1.5 * inj.r_max_m, 3),
+        tensile,
+        shear: cracks.len() as u64 - tensile,
+        pressure_drop: (inj.peak.0 - last) / inj.peak.0,
+        final_over_peak: last / inj.peak.0 - 1.0,
+    }
+}
+
+/// The borehole radius as the nearest particle surface to the centre, m.
+fn borehole_radius(inj: &Injection) -> f64 {
+    let p = &inj.state.particles;
+    (0..p.len())
+        .map(|i| (p.position[i] - inj.centre).length() - p.radius[i])
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Runs the case.
+pub fn run(
+    sc: &Scenario,
+    s: &Hydrofrac,
+    ctx: &mut CaseContext,
+) -> Result<CaseOutcome, ScenarioError> {
+    let resolved = Hydrofrac {
+        rock: crate::cases::lab::resolve_rock(&s.rock, &s.rock_file, ctx)?,
+        rock_file: None,
+        ..s.clone()
+    };
+    let s = &resolved;
+    let t = tensile_strength(sc, &s.rock, &s.tension, ctx)?;
+    let inj = inject(sc, s, None, ctx)?;
+    let f = analyse(&inj);
+    let (hw, hf) = breakdown_references(s, t);
+    let mut out = CaseOutcome {
+        steps: inj.state.clock.step,
+        sim_time_s: inj.state.clock.time_s,
+        particles: inj.state.particles.len(),
+        dt_s: inj.state.clock.dt_s,
+        dt_bound: inj.state.clock.dt_bound.clone(),
+        fingerprint: final_fingerprint(&inj),
+        ..Default::default()
+    };
+    let m = &mut out.metrics;
+    m.push(Metric::info(
+        "T (direct tension, same rock)",
+        "MPa",
+        t / 1e6,
+    ));
+    m.push(Metric::checked(
+        "breakdown pressure vs Hubbert-Willis 3 s_min - s_max + T",
+        "MPa",
+        f.breakdown_pa / 1e6,
+        hw / 1e6,
+        s.breakdown_tolerance,
+    ));
+    m.push(Metric::compared(
+        "breakdown pressure vs Haimson-Fairhurst",
+        "MPa",
+        f.breakdown_pa / 1e6,
+        hf / 1e6,
+    ));
+    m.push(Metric::info(
+        "initiation pressure (first crack)",
+        "MPa",
+        f.initiation_pa / 1e6,
+    ));
+    m.push(Metric::checked(
+        "angle between the crack cloud's axis and sigma_max",
+        "deg",
+        f.angle_to_sigma_max_deg,
+        0.0,
+        s.orientation_tolerance_deg,
+    ));
+    m.push(Metric::info(
+        "fracture length (tip to tip)",
+        "mm",
+        f.length_m * 1e3,
+    ));
+    m.push(Metric::info(
+        "wetted length (tip to tip)",
+        "mm",
+        f.wetted_length_m * 1e3,
+    ));
+    m.push(Metric::info(
+        "dry tip zone (per tip)",
+        "mm",
+        0.5 * (f.length_m - f.wetted_length_m).max(0.0) * 1e3,
+    ));
+    m.push(Metric::compared(
+        "tip speed (thesis: ~0.86 m/s, aligned, low viscosity)",
+        "m/s",
+        f.speed_m_s,
+        0.86,
+    ));
+    m.push(Metric::info(
+        "arms of the crack pattern (2: one straight fracture)",
+        "-",
+        f.arms as f64,
+    ));
+    m.push(Metric::info("tensile cracks", "-", f.tensile as f64));
+    m.push(Metric::info("shear cracks", "-", f.shear as f64));
+    m.push(Metric::info(
+        "post-peak pressure drop (fraction of peak)",
+        "-",
+        f.pressure_drop,
+    ));
+    m.push(Metric::checked(
+        "fluid mass balance error (relative)",
+        "-",
+        inj.readout.mass_balance_error(),
+        0.0,
+        1e-9,
+    ));
+    let [e, i, x] = inj.readout.steps_by_update;
+    m.push(Metric::info("fluid steps explicit", "-", e as f64));
+    m.push(Metric::info("fluid steps implicit", "-", i as f64));
+    m.push(Metric::info(
+        "fluid steps mixed (stiff domains implicit)",
+        "-",
+        x as f64,
+    ));
+    m.push(Metric::info(
+        "fluid domains at the end",
+        "-",
+        inj.readout.domains as f64,
+    ));
+    m.push(Metric::info(
+        "confinement steps",
+        "-",
+        inj.confine_steps as f64,
+    ));
+    m.push(Metric::info(
+        format!("stopped: {}", inj.stop_reason),
+        "-",
+        1.0,
+    ));
+    out.series.push(
+        Series::new(
+            "borehole-pressure",
+            format!(
+                "borehole pressure, mu = {} Pa s, w0 = {} m",
+                s.fluid.viscosity_pa_s, s.fluid.initial_aperture_m
+            ),
+            ("time since injection", "s"),
+            ("borehole pressure", "MPa"),
+            inj.samples
+                .iter()
+                .filter(|p| p.pressure_pa.is_finite())
+                .map(|p| (p.time_s, p.pressure_pa / 1e6))
+                .collect(),
+        )
+        .subsampled(MAX_SERIES_POINTS),
+    );
+    out.series.push(
+        Series::new(
+            "pressure-vs-cracks",
+            "borehole pressure against the number of cracks",
+            ("cracks", "-"),
+            ("borehole pressure", "MPa"),
+            inj.samples
+                .iter()
+                .filter(|p| p.pressure_pa.is_finite())
+                .map(|p| (p.cracks() as f64, p.pressure_pa / 1e6))
+                .collect(),
+        )
+        .subsampled(MAX_SERIES_POINTS),
+    );
+    let mut table =
+        String::from("time_s,borehole_pressure_pa,tensile_cracks,shear_cracks,injected_m3\n");
+    for p in &inj.samples {
+        table += &format!(
+            "{:e},{:e},{},{},{:e}\n",
+            p.time_s, p.pressure_pa, p.tensile, p.shear, p.injected_m3
+        );
+    }
+    out.files.push(OutputFile {
+        name: "borehole.csv".into(),
+        text: table,
+    });
+    let mut buf = Vec::new();
+    write_crack_csv(&mut buf, inj.state.cracks.all()).expect("writing to memory");
+    out.files.push(OutputFile {
+        name: "cracks.csv".into(),
+        text: String::from_utf8(buf).expect("utf-8"),
+    });
+    out.maps.push(crack_map(
+        "crack-map",
+        format!(
+            "cracks (tensile blue, shear red), domains >= {:.0} % injected fluid (cyan)",
+            100.0 * WET_FRACTION
+        ),
+        &inj,
+        WET_FRACTION,
+    ));
+    out.maps.push(stress_map(
+        "stress-directions",
+        "most compressive principal stress direction of each particle".into(),
+        &inj.state,
+    ));
+    Ok(out)
+}

@@ -1,0 +1,496 @@
+//! The hydraulic cases of the bonded rock (`darcy-permeability`, `hydrofrac`,
+//! `hydrofrac-viscosity`, `hydrofrac-loading-rate`): the block with its borehole, confinement by
+//! servo walls, the injection run with the pore-network stage of `hfdem-hydro`, and the
+//! analysis of the fracture it leaves (crack cloud axis, length, wetted length, speed, branches,
+//! principal stress directions).
+
+pub mod darcy;
+pub mod hydrofrac;
+pub mod sweeps;
+
+use super::lab::{bonded_stages, genesis_for, servo_speed_cap, specimen, specimen_path};
+use super::{build, pipeline_error, CaseContext};
+use crate::error::ScenarioError;
+use crate::format::{Hydrofrac, Rock, Scenario, TensionSource};
+use crate::report::{Colour, MapFigure};
+use hfdem_core::{fingerprint, Crack, CrackKind, DVec2, Pipeline, State};
+use hfdem_hydro::{
+    Borehole, Boundaries, DomainView, HydroHandle, HydroParams, HydroReadout, PoreNetwork,
+};
+use hfdem_specimen::{
+    load_or_generate, read_frame, AxisControl, FrameHandle, FrameWalls, LoadFrame,
+};
+
+/// One sample of the borehole during injection.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Sample {
+    /// Time since injection started, s.
+    pub time_s: f64,
+    /// Borehole pressure, Pa (NaN once the borehole opened to the outside).
+    pub pressure_pa: f64,
+    /// Tensile cracks since injection started.
+    pub tensile: u64,
+    /// Shear cracks since injection started.
+    pub shear: u64,
+    /// Fluid injected, m^3 (t = 1 m).
+    pub injected_m3: f64,
+}
+
+impl Sample {
+    /// All cracks since injection started.
+    pub fn cracks(&self) -> u64 {
+        self.tensile + self.shear
+    }
+}
+
+/// What one injection run left.
+pub struct Injection {
+    /// Borehole samples.
+    pub samples: Vec<Sample>,
+    /// Peak borehole pressure (breakdown), Pa, and its time, s.
+    pub peak: (f64, f64),
+    /// Borehole pressure at the first crack of the injection, Pa, and its time (NaN: none).
+    pub initiation: (f64, f64),
+    /// Why the run stopped.
+    pub stop_reason: String,
+    /// The final state.
+    pub state: State,
+    /// Cracks formed before injection (during confinement).
+    pub cracks_before: usize,
+    /// Borehole centre, m.
+    pub centre: DVec2,
+    /// Half the block side (the smaller), m.
+    pub half_size_m: f64,
+    /// The network at the end.
+    pub domains: Vec<DomainView>,
+    /// The fluid readout at the end.
+    pub readout: HydroReadout,
+    /// Steps of the confinement.
+    pub confine_steps: u64,
+    /// Largest disk radius, m.
+    pub r_max_m: f64,
+    /// Which update the fluid used, as a phrase.
+    pub update_note: String,
+}
+
+impl Injection {
+    /// Cracks formed during injection.
+    pub fn injection_cracks(&self) -> &[Crack] {
+        &self.state.cracks.all()[self.cracks_before..]
+    }
+}
+
+/// The direct tensile strength `T` of the breakdown references, Pa.
+pub fn tensile_strength(
+    sc: &Scenario,
+    rock: &Rock,
+    source: &TensionSource,
+    ctx: &mut CaseContext,
+) -> Result<f64, ScenarioError> {
+    match source {
+        TensionSource::Given {
+            tensile_strength_pa,
+        } => Ok(*tensile_strength_pa),
+        TensionSource::DirectTension {
+            specimen: sp,
+            strain_rate_1_s,
+            grip_depth_radii,
+        } => {
+            let seed = sp.seeds[0];
+            let g = genesis_for(sp, seed);
+            let path = specimen_path(ctx, sp, seed, None);
+            let spec = specimen(rock, &g, &path, None)?;
+            let t = super::lab::direct_tension(
+                sc,
+                rock,
+                spec,
+                *grip_depth_radii,
+                *strain_rate_1_s,
+                ctx,
+            )?;
+            Ok(t.peak_pa)
+        }
+    }
+}
+
+/// Confines the bonded block with a borehole at its centre (`sigma_min` on x, `sigma_max` on
+/// y by servo walls), then injects fluid into the borehole until the fracture stops the run.
+/// `stop_after_cracks`: also stop once the injection has made that many cracks (the
+/// loading-rate sweep only needs the initiation).
+pub fn inject(
+    sc: &Scenario,
+    s: &Hydrofrac,
+    stop_after_cracks: Option<usize>,
+    ctx: &mut CaseContext,
+) -> Result<Injection, ScenarioError> {
+    let rock = &s.rock;
+    let seed = s.specimen.seeds[0];
+    let g = genesis_for(&s.specimen, seed);
+    let path = specimen_path(ctx, &s.specimen, seed, None);
+    let (packing, _) =
+        load_or_generate(&path, &g, |_, _| {}).map_err(|e| ScenarioError::Setup(e.to_string()))?;
+    let lo = packing.box_low_m;
+    let size = packing.box_size_m;
+    let centre = lo + 0.5 * size;
+    let rb = s.borehole_radius_m;
+    let keep = move |p: DVec2, r: f64| (p - centre).length() - r > rb;
+    let mut sp = specimen(rock, &g, &path, Some(&keep))?;
+    let state = &mut sp.state;
+    let r_max = state.particles.max_radius();
+    let walls = FrameWalls::add_box(state, lo, lo + size, 0.25 * size.max_element(), 1);
+    let frame_handle = FrameHandle::default();
+    let frame = LoadFrame::new(walls, size).with_handle(frame_handle.clone());
+    let mut stages = bonded_stages(rock, state, Some(frame));
+    let mut hp = HydroParams::new(s.fluid.clone());
+    hp.update = s.update;
+    hp.boundaries = Boundaries::sealed();
+    hp.borehole = Some(Borehole {
+        centre_m: centre,
+        loading: s.injection.clone(),
+    });
+    let hydro = HydroHandle::default();
+    hydro.set_enabled(false);
+    stages.push(Box::new(PoreNetwork::new(hp).with_handle(hydro.clone())));
+    let mut pipe = build(sc, state, stages, ctx)?;
+    let dt = state.clock.dt_s;
+    let max_speed = servo_speed_cap(state.particles.min_radius(), dt);
+    let target = DVec2::new(s.sigma_min_pa, s.sigma_max_pa);
+    for axis in 0..2 {
+        frame_handle.set(
+            axis,
+            AxisControl::Servo {
+                stress_pa: target[axis],
+                max_speed_m_s: max_speed,
+            },
+        );
+    }
+    let mut settled = 0;
+    for _ in 0..600 {
+        run_block(&mut pipe, state, 50)?;
+        let r = read_frame(state, &walls, size).stress_pa;
+        let ok = (r.x / target.x - 1.0).abs() < 0.02 && (r.y / target.y - 1.0).abs() < 0.02;
+        settled = if ok { settled + 1 } else { 0 };
+        if settled >= 3 {
+            break;
+        }
+    }
+    if settled < 3 {
+        let r = read_frame(state, &walls, size).stress_pa;
+        return Err(ScenarioError::Unstable(format!(
+            "hydrofrac: the servo walls did not reach sigma_min = {:.3} MPa, sigma_max = {:.3} MPa in 30000 steps (at {:.3}, {:.3} MPa); lower the confinement or check the rock",
+            target.x / 1e6,
+            target.y / 1e6,
+            r.x / 1e6,
+            r.y / 1e6
+        )));
+    }
+    let confine_steps = state.clock.step;
+    let cracks_before = state.cracks.len();
+    // injection: the servo keeps the confinement
+    hydro.set_enabled(true);
+    let t0 = state.clock.time_s;
+    let half = 0.5 * size.min_element();
+    let mut samples = Vec::new();
+    let mut peak = (f64::NEG_INFINITY, 0.0);
+    let mut initiation = (f64::NAN, f64::NAN);
+    let stop_reason;
+    loop {
+        run_block(&mut pipe, state, s.sample_every_steps)?;
+        let r = hydro.get();
+        let t = state.clock.time_s - t0;
+        let new = &state.cracks.all()[cracks_before..];
+        let tensile = new.iter().filter(|c| c.kind == CrackKind::Tensile).count() as u64;
+        let p = r.borehole_pressure_pa.unwrap_or(f64::NAN);
+        samples.push(Sample {
+            time_s: t,
+            pressure_pa: p,
+            tensile,
+            shear: new.len() as u64 - tensile,
+            injected_m3: r.injected_m3,
+        });
+        if initiation.0.is_nan() && !new.is_empty() {
+            initiation = (p, t);
+        }
+        if p > peak.0 {
+            peak = (p, t);
+        }
+        ctx.progress((t / s.max_injection_time_s).min(1.0));
+        let tip = new
+            .iter()
+            .map(|c| (c.location_m - centre).length())
+            .fold(0.0, f64::max);
+        if r.borehole_pressure_pa.is_none() {
+            stop_reason = "the fracture opened the borehole to the specimen's edge".to_string();
+            break;
+        }
+        if !new.is_empty() && p < (1.0 - s.stop_pressure_drop) * peak.0 {
+            stop_reason = format!(
+                "the borehole pressure fell by {:.0} % of its peak",
+                100.0 * s.stop_pressure_drop
+            );
+            break;
+        }
+        if tip >= s.stop_tip_fraction * half {
+            stop_reason = format!(
+                "the fracture tip reached {:.0} % of the half block",
+                100.0 * s.stop_tip_fraction
+            );
+            break;
+        }
+        if stop_after_cracks.is_some_and(|n| new.len() >= n) {
+            stop_reason = format!("{} cracks formed", new.len());
+            break;
+        }
+        if t >= s.max_injection_time_s {
+            stop_reason = format!("the injection time limit ({} s)", s.max_injection_time_s);
+            break;
+        }
+    }
+    hydro.request_snapshot();
+    run_block(&mut pipe, state, 1)?;
+    let domains = hydro.take_snapshot().unwrap_or_default();
+    let readout = hydro.get();
+    let [e, i, m] = readout.steps_by_update;
+    let update_note = format!(
+        "fluid update: explicit in {e} steps, implicit in {i}, mixed (stiff domains implicit) in {m}"
+    );
+    Ok(Injection {
+        samples,
+        peak,
+        initiation,
+        stop_reason,
+        state: std::mem::take(&mut sp.state),
+        cracks_before,
+        centre,
+        half_size_m: half,
+        domains,
+        readout,
+        confine_steps,
+        r_max_m: r_max,
+        update_note,
+    })
+}
+
+fn run_block(pipe: &mut Pipeline, state: &mut State, n: u64) -> Result<(), ScenarioError> {
+    pipe.run_steps(state, n).map_err(pipeline_error)
+}
+
+/// The crack cloud's principal axis (unit vector), its mean location, and the angle between the
+/// axis and the vertical (sigma_max), degrees, from the covariance of the crack locations about
+/// their mean.
+pub fn crack_axis(cracks: &[Crack]) -> Option<(DVec2, DVec2, f64)> {
+    if cracks.len() < 3 {
+        return None;
+    }
+    let mean = cracks.iter().map(|c| c.location_m).sum::<DVec2>() / cracks.len() as f64;
+    let (mut cxx, mut cyy, mut cxy) = (0.0, 0.0, 0.0);
+    for c in cracks {
+        let d = c.location_m - mean;
+        cxx += d.x * d.x;
+        cyy += d.y * d.y;
+        cxy += d.x * d.y;
+    }
+    let phi = 0.5 * (2.0 * cxy).atan2(cxx - cyy);
+    let axis = DVec2::new(phi.cos(), phi.sin());
+    let to_vertical = axis.y.abs().min(1.0).acos().to_degrees();
+    Some((axis, mean, to_vertical))
+}
+
+/// Tip-to-tip extent of points along `axis` through `centre`, taking only the points within
+/// `band` of the axis line.
+pub fn extent_along(
+    points: impl Iterator<Item = DVec2>,
+    centre: DVec2,
+    axis: DVec2,
+    band: f64,
+) -> f64 {
+    let normal = DVec2::new(-axis.y, axis.x);
+    let (mut lo, mut hi) = (0.0f64, 0.0f64);
+    for p in points {
+        let d = p - centre;
+        if d.dot(normal).abs() <= band {
+            let s = d.dot(axis);
+            lo = lo.min(s);
+            hi = hi.max(s);
+        }
+    }
+    hi - lo
+}
+
+/// Arms of the crack pattern around the borehole: contiguous groups of 15-degree sectors
+/// (beyond `r_min` from the centre) holding at least `min_cracks` cracks each. A single straight
+/// fracture has 2; branching near the borehole gives more.
+pub fn arms(cracks: &[Crack], centre: DVec2, r_min: f64, min_cracks: usize) -> usize {
+    const BINS: usize = 24;
+    let mut count = [0usize; BINS];
+    for c in cracks {
+        let d = c.location_m - centre;
+        if d.length() > r_min {
+            let a = d.y.atan2(d.x).rem_euclid(std::f64::consts::TAU);
+            count[((a / std::f64::consts::TAU * BINS as f64) as usize).min(BINS - 1)] += 1;
+        }
+    }
+    let full: Vec<bool> = count.iter().map(|&n| n >= min_cracks).collect();
+    if full.iter().all(|&f| f) {
+        return 1;
+    }
+    (0..BINS)
+        .filter(|&k| full[k] && !full[(k + BINS - 1) % BINS])
+        .count()
+}
+
+/// Propagation speed of the fracture tip: the farthest crack from the centre as a function of
+/// time, between the times it passes 25 % and 75 % of its final distance, m/s (NaN when it does
+/// not).
+pub fn tip_speed(cracks: &[Crack], centre: DVec2) -> f64 {
+    let mut tip = Vec::with_capacity(cracks.len());
+    let mut far = 0.0f64;
+    for c in cracks {
+        far = far.max((c.location_m - centre).length());
+        tip.push((c.time_s, far));
+    }
+    let cross = |level: f64| tip.iter().find(|p| p.1 >= level).map(|p| p.0);
+    match (cross(0.25 * far), cross(0.75 * far)) {
+        (Some(a), Some(b)) if b > a => 0.5 * far / (b - a),
+        _ => f64::NAN,
+    }
+}
+
+/// The mean stress of each particle from its contact and bond forces,
+/// `sigma = (1 / A) sum_c (x_c - x_p) (x) f_c` (tension positive; `A = pi R^2 t`), as
+/// `[sxx, syy, sxy]`. Wall contacts are not in the shared contact list and are left out.
+pub fn particle_stresses(state: &State) -> Vec<[f64; 3]> {
+    let p = &state.particles;
+    let mut s = vec![[0.0f64; 3]; p.len()];
+    let mut add = |i: usize, j: usize, f_on_j: DVec2| {
+        let d = p.position[j] - p.position[i];
+        let (ri, rj) = (p.radius[i], p.radius[j]);
+        let xc = p.position[i] + d * (ri / (ri + rj));
+        for (k, f) in [(i, -f_on_j), (j, f_on_j)] {
+            let r = xc - p.position[k];
+            let a = std::f64::consts::PI * p.radius[k] * p.radius[k];
+            s[k][0] += r.x * f.x / a;
+            s[k][1] += r.y * f.y / a;
+            s[k][2] += 0.5 * (r.x * f.y + r.y * f.x) / a;
+        }
+    };
+    let c = &state.contacts;
+    for k in 0..c.len() {
+        if c.overlap_m[k] > 0.0 {
+            add(c.i[k] as usize, c.j[k] as usize, c.force_on_j_n[k]);
+        }
+    }
+    let b = &state.bonds;
+    for k in 0..b.len() {
+        if b.intact[k] {
+            add(b.i[k] as usize, b.j[k] as usize, b.force_on_j_n[k]);
+        }
+    }
+    s
+}
+
+/// The most compressive principal stress (compression positive) and its direction (unit) of a
+/// `[sxx, syy, sxy]` tensor given tension positive.
+pub fn most_compressive(t: [f64; 3]) -> (f64, DVec2) {
+    let (sxx, syy, sxy) = (t[0], t[1], t[2]);
+    let m = 0.5 * (sxx + syy);
+    let r = (0.25 * (sxx - syy).powi(2) + sxy * sxy).sqrt();
+    let theta_max = 0.5 * (2.0 * sxy).atan2(sxx - syy);
+    let theta = theta_max + std::f64::consts::FRAC_PI_2;
+    (-(m - r), DVec2::new(theta.cos(), theta.sin()))
+}
+
+const GREY: Colour = [205, 205, 205];
+const BLUE: Colour = [20, 60, 230];
+const RED: Colour = [220, 30, 30];
+const CYAN: Colour = [0, 215, 235];
+
+fn disks(state: &State) -> Vec<((f64, f64, f64), Colour)> {
+    let p = &state.particles;
+    (0..p.len())
+        .map(|i| ((p.position[i].x, p.position[i].y, p.radius[i]), GREY))
+        .collect()
+}
+
+/// The crack map: tensile cracks blue, shear red, domains holding at least `wet_fraction`
+/// injected fluid cyan, disks grey.
+pub fn crack_map(name: &str, title: String, inj: &Injection, wet_fraction: f64) -> MapFigure {
+    let polygons = inj
+        .domains
+        .iter()
+        .filter(|d| d.borehole || d.injected_fraction >= wet_fraction)
+        .map(|d| (d.polygon.iter().map(|p| (p.x, p.y)).collect(), CYAN))
+        .collect();
+    let segments = inj
+        .state
+        .cracks
+        .all()
+        .iter()
+        .map(|c| {
+            let (a, b) = c.segment();
+            let colour = if c.kind == CrackKind::Tensile {
+                BLUE
+            } else {
+                RED
+            };
+            ((a.x, a.y), (b.x, b.y), colour, 2)
+        })
+        .collect();
+    MapFigure {
+        name: name.into(),
+        title,
+        disks: disks(&inj.state),
+        polygons,
+        segments,
+        legend: vec![
+            ("tensile crack".into(), BLUE),
+            ("shear crack".into(), RED),
+            ("fluid-filled domain".into(), CYAN),
+        ],
+    }
+}
+
+/// The map of each particle's most compressive principal stress direction: a tick across the
+/// disk, dark for low and orange for high stress (relative to the 95th percentile).
+pub fn stress_map(name: &str, title: String, state: &State) -> MapFigure {
+    let st = particle_stresses(state);
+    let pr: Vec<(f64, DVec2)> = st.iter().map(|&t| most_compressive(t)).collect();
+    let mut mags: Vec<f64> = pr.iter().map(|p| p.0.abs()).collect();
+    mags.sort_by(f64::total_cmp);
+    let top = mags
+        .get((mags.len() as f64 * 0.95) as usize)
+        .copied()
+        .unwrap_or(1.0)
+        .max(1e-30);
+    let p = &state.particles;
+    let segments = (0..p.len())
+        .map(|i| {
+            let (m, dir) = pr[i];
+            let f = (m.abs() / top).min(1.0);
+            let colour = [
+                (40.0 + 215.0 * f) as u8,
+                (40.0 + 110.0 * f) as u8,
+                (90.0 - 80.0 * f) as u8,
+            ];
+            let h = dir * (0.85 * p.radius[i]);
+            let (a, b) = (p.position[i] - h, p.position[i] + h);
+            ((a.x, a.y), (b.x, b.y), colour, 2)
+        })
+        .collect();
+    MapFigure {
+        name: name.into(),
+        title,
+        disks: disks(state),
+        polygons: vec![],
+        segments,
+        legend: vec![
+            ("low |sigma_1|".into(), [40, 40, 90]),
+            ("high |sigma_1| (95th pct)".into(), [255, 150, 10]),
+        ],
+    }
+}
+
+/// Fingerprint of the final particle state.
+pub fn final_fingerprint(inj: &Injection) -> String {
+    fingerprint(&inj.state.particles)
+}
