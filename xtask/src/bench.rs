@@ -1,4 +1,4 @@
-//! `cargo xtask bench`: the dense dry packing benchmark of `BENCHMARKS.md`.
+//! `cargo xtask bench`: the dense dry packing and bonded specimen benchmarks of `BENCHMARKS.md`.
 //!
 //! The parent settles the 10^4 bed once ([`DenseBed::settled`]) and keeps it as a snapshot in
 //! `target/bench/`; every row (size x thread count) then runs in a fresh child process (this same
@@ -9,10 +9,17 @@
 //! the particle-steps per second; memory is `(VmHWM - VmRSS before building) / N`, both read from
 //! `/proc/self/status`, so it covers building, settling and the timed run.
 //!
+//! The bonded rows (`--workloads bonded`, default size 10^5) time the bonded specimen of
+//! [`hfdem_bonds::workload`] instead: a child builds the bonded hexagonal block of N disks (no
+//! bed, no settling), runs a few warm-up steps, then times the same fixed number of steps of its
+//! pipeline (linear contact, parallel bonds, leapfrog) in a pool of T threads, and reports the
+//! bonds per particle and the bonds broken (none should: the block only vibrates elastically).
+//!
 //! Results go to `target/bench/summary.json` (rows plus the checks against the targets) and to a
 //! table on stdout.
 
 use anyhow::{bail, ensure, Context, Result};
+use hfdem_bonds::workload::{BondedBlock, BondedBlockConfig};
 use hfdem_core::fingerprint;
 use hfdem_particles::workload::{BedSnapshot, DenseBed, DenseBedConfig, SettleOptions};
 use serde::{Deserialize, Serialize};
@@ -24,11 +31,18 @@ use std::time::Instant;
 /// Options of `cargo xtask bench`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct BenchArgs {
-    /// Particle counts, multiples of 10^4 (one settled bed, tiled), e.g. 1e4,1e5,1e6.
-    /// Default 1e4,1e5,1e6 (1e4,1e5 with --quick).
+    /// Workloads to time: `dry` (the dense dry packing) and `bonded` (the bonded specimen).
+    #[arg(long, value_delimiter = ',', default_value = "dry,bonded")]
+    pub workloads: Vec<Workload>,
+    /// Particle counts of the dry rows, multiples of 10^4 (one settled bed, tiled), e.g.
+    /// 1e4,1e5,1e6. Default 1e4,1e5,1e6 (1e4,1e5 with --quick).
     #[arg(long, value_delimiter = ',', value_parser = parse_count)]
     pub sizes: Option<Vec<usize>>,
-    /// Timed steps per row (default: 2e8 / N within [200, 5000]; a quarter of that with --quick).
+    /// Particle counts of the bonded rows (a block of rows x columns = N disks).
+    #[arg(long, value_delimiter = ',', value_parser = parse_count, default_value = "1e5")]
+    pub bonded_sizes: Vec<usize>,
+    /// Timed steps per row (default: dry 2e8 / N, bonded 1e8 / N, within [200, 5000]; a
+    /// quarter of that with --quick).
     #[arg(long)]
     pub steps: Option<u64>,
     /// Thread counts to time each size with.
@@ -57,11 +71,37 @@ pub struct BenchArgs {
     /// Internal: the settled-bed snapshot a child tiles.
     #[arg(long, hide = true)]
     pub bed: Option<PathBuf>,
+    /// Internal: the workload of a child's row.
+    #[arg(long, hide = true, default_value = "dry")]
+    pub child_workload: Workload,
+}
+
+/// A benchmark workload.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Workload {
+    /// The dense dry packing (`hfdem_particles::workload`).
+    #[default]
+    Dry,
+    /// The bonded specimen (`hfdem_bonds::workload`).
+    Bonded,
+}
+
+impl Workload {
+    fn name(self) -> &'static str {
+        match self {
+            Workload::Dry => "dry",
+            Workload::Bonded => "bonded",
+        }
+    }
 }
 
 /// One measured row.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Row {
+    /// The workload (`dry` for summaries written before the bonded rows existed).
+    #[serde(default)]
+    pub workload: Workload,
     /// Particles.
     pub n: usize,
     /// Threads of the timed part.
@@ -86,9 +126,16 @@ pub struct Row {
     pub rebuilds: u64,
     /// Candidate pairs in the neighbour list per particle.
     pub pairs_per_particle: f64,
-    /// Steps of the settling run after tiling.
+    /// Steps of the settling run after tiling (dry), of the warm-up (bonded).
     pub settle_steps: u64,
-    /// Kinetic energy over `N m g d` when the timing started.
+    /// Intact bonds per particle when the timing started (0 for the dry rows).
+    #[serde(default)]
+    pub bonds_per_particle: f64,
+    /// Bonds broken during the timed steps (0 for the dry rows).
+    #[serde(default)]
+    pub bonds_broken: u64,
+    /// Dry rows: kinetic energy over `N m g d` when the timing started. Bonded rows: kinetic
+    /// energy when the timing started over that of the initial velocities.
     pub ke_ratio_at_start: f64,
     /// Fingerprint of the final state (equal across thread counts when results are bit-identical).
     pub fingerprint: String,
@@ -106,6 +153,7 @@ struct Check {
 #[derive(Debug, Serialize)]
 struct Summary<'a> {
     workload: &'static str,
+    bonded_workload: &'static str,
     memory: &'static str,
     cpus: usize,
     rows: &'a [Row],
@@ -125,8 +173,12 @@ fn parse_count(s: &str) -> Result<usize, String> {
     Ok(v as usize)
 }
 
-fn default_steps(n: usize, quick: bool) -> u64 {
-    let s = (2e8 / n as f64).clamp(200.0, 5000.0) as u64;
+fn default_steps(workload: Workload, n: usize, quick: bool) -> u64 {
+    let budget = match workload {
+        Workload::Dry => 2e8,
+        Workload::Bonded => 1e8,
+    };
+    let s = (budget / n as f64).clamp(200.0, 5000.0) as u64;
     if quick {
         (s / 4).max(50)
     } else {
@@ -165,12 +217,23 @@ pub fn run(args: BenchArgs) -> Result<()> {
         return recording_overhead(&args);
     }
     if let Some(c) = &args.child {
-        let bed = args.bed.as_deref().context("--child needs --bed")?;
         let steps = args.steps.context("--child needs --steps")?;
-        let row = run_child(c[0], c[1], steps, bed)?;
+        let row = match args.child_workload {
+            Workload::Dry => {
+                let bed = args.bed.as_deref().context("--child needs --bed")?;
+                run_child(c[0], c[1], steps, bed)?
+            }
+            Workload::Bonded => run_bonded_child(c[0], c[1], steps)?,
+        };
         println!("{}", serde_json::to_string(&row)?);
         return Ok(());
     }
+    ensure!(
+        !args.workloads.is_empty(),
+        "--workloads needs at least one of dry, bonded"
+    );
+    let dry = args.workloads.contains(&Workload::Dry);
+    let bonded = args.workloads.contains(&Workload::Bonded);
     let sizes = args.sizes.clone().unwrap_or_else(|| {
         if args.quick {
             vec![10_000, 100_000]
@@ -188,27 +251,49 @@ pub fn run(args: BenchArgs) -> Result<()> {
     );
     let config = DenseBedConfig::default();
     let per_bed = config.particles_per_bed();
-    for &n in &sizes {
-        ensure!(
-            n % per_bed == 0,
-            "size {n} is not a multiple of {per_bed} (the bed is tiled from {per_bed}-particle copies)"
-        );
+    if dry {
+        for &n in &sizes {
+            ensure!(
+                n % per_bed == 0,
+                "size {n} is not a multiple of {per_bed} (the bed is tiled from {per_bed}-particle copies)"
+            );
+        }
+    }
+    if bonded {
+        for &n in &args.bonded_sizes {
+            BondedBlockConfig::for_count(n).map_err(|e| anyhow::anyhow!("--bonded-sizes: {e}"))?;
+        }
     }
     let root = workspace_root();
     let dir = root.join("target").join("bench");
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
     let bed_path = dir.join(BED_FILE);
-    prepare_bed(&bed_path, config, args.reuse_bed)?;
+    if dry {
+        prepare_bed(&bed_path, config, args.reuse_bed)?;
+    }
 
     let exe = std::env::current_exe().context("locating the xtask executable")?;
+    let mut plan: Vec<(Workload, usize)> = Vec::new();
+    if dry {
+        plan.extend(sizes.iter().map(|&n| (Workload::Dry, n)));
+    }
+    if bonded {
+        plan.extend(args.bonded_sizes.iter().map(|&n| (Workload::Bonded, n)));
+    }
     let mut rows = Vec::new();
-    for &n in &sizes {
+    for &(w, n) in &plan {
         for &t in &args.threads {
-            let steps = args.steps.unwrap_or_else(|| default_steps(n, args.quick));
-            eprintln!("bench: N = {n}, {t} thread(s), {steps} steps ...");
+            let steps = args
+                .steps
+                .unwrap_or_else(|| default_steps(w, n, args.quick));
+            eprintln!(
+                "bench: {} N = {n}, {t} thread(s), {steps} steps ...",
+                w.name()
+            );
             let out = Command::new(&exe)
                 .args(["bench", "--child", &n.to_string(), &t.to_string()])
                 .args(["--steps", &steps.to_string()])
+                .args(["--child-workload", w.name()])
                 .arg("--bed")
                 .arg(&bed_path)
                 .stdin(Stdio::null())
@@ -217,7 +302,8 @@ pub fn run(args: BenchArgs) -> Result<()> {
                 .with_context(|| format!("starting the child process {}", exe.display()))?;
             ensure!(
                 out.status.success(),
-                "the row N = {n}, {t} thread(s) failed ({})",
+                "the {} row N = {n}, {t} thread(s) failed ({})",
+                w.name(),
                 out.status
             );
             let text = String::from_utf8_lossy(&out.stdout);
@@ -237,7 +323,8 @@ pub fn run(args: BenchArgs) -> Result<()> {
     let checks = checks(&rows);
     print_table(&rows, &checks);
     let summary = Summary {
-        workload: "dense dry packing (shared/reference/BENCHMARKS.md): settled beds of 10^4-particle copies, fixed dt 6e-6 s, linear contact, gravity, four walls",
+        workload: "dry: dense dry packing (shared/reference/BENCHMARKS.md): settled beds of 10^4-particle copies, fixed dt 6e-6 s, linear contact, gravity, four walls",
+        bonded_workload: "bonded: bonded specimen (hfdem_bonds::workload): hexagonal block of equal 1 mm disks, every touching pair bonded (thesis granite bonds, 3 per disk), linear contact, parallel bonds, leapfrog with local damping 0.7, automatic dt at 0.5 of the bound, elastic vibration (no breakage)",
         memory: "bytes_per_particle = (VmHWM - VmRSS before building) / n, each row in a fresh child process (baseline taken after the thread pools started); it covers reading the 1e4 snapshot, tiling, settling and the timed steps",
         cpus: std::thread::available_parallelism().map_or(1, |n| n.get()),
         rows: &rows,
@@ -328,6 +415,7 @@ fn run_child(n: usize, threads: usize, steps: u64, bed_path: &Path) -> Result<Ro
     let peak = proc_status_bytes("VmHWM")?;
     let rate = n as f64 * steps as f64 / wall_s;
     let row = Row {
+        workload: Workload::Dry,
         n,
         threads,
         steps,
@@ -341,6 +429,8 @@ fn run_child(n: usize, threads: usize, steps: u64, bed_path: &Path) -> Result<Ro
         rebuilds,
         pairs_per_particle: bed.state.contacts.len() as f64 / n as f64,
         settle_steps: settle.steps,
+        bonds_per_particle: 0.0,
+        bonds_broken: 0,
         ke_ratio_at_start: ke_start,
         fingerprint: fingerprint(&bed.state.particles),
     };
@@ -348,24 +438,81 @@ fn run_child(n: usize, threads: usize, steps: u64, bed_path: &Path) -> Result<Ro
     Ok(row)
 }
 
-fn find(rows: &[Row], n: usize, t: usize) -> Option<&Row> {
-    rows.iter().find(|r| r.n == n && r.threads == t)
+/// Warm-up steps of a bonded row before the timing (the first builds the neighbour list).
+const BONDED_WARM_UP_STEPS: u64 = 20;
+
+/// One bonded row in this (fresh) process.
+fn run_bonded_child(n: usize, threads: usize, steps: u64) -> Result<Row> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .context("building the thread pool")?;
+    pool.broadcast(|_| ());
+    rayon::broadcast(|_| ());
+    let baseline = proc_status_bytes("VmRSS")?;
+    let config = BondedBlockConfig::for_count(n).map_err(|e| anyhow::anyhow!(e))?;
+    let mut b = BondedBlock::build(config).map_err(|e| anyhow::anyhow!(e))?;
+    b.pipeline.run_steps(&mut b.state, BONDED_WARM_UP_STEPS)?;
+    let ke0 = b.kinetic_energy_ratio();
+    let bonds_per_particle = b.bonds_per_particle();
+    let cracks0 = b.state.cracks.len();
+    let (wall_s, rebuilds) = pool.install(|| -> Result<(f64, u64)> {
+        let r0 = b.rebuilds();
+        let t = Instant::now();
+        b.pipeline.run_steps(&mut b.state, steps)?;
+        let wall = t.elapsed().as_secs_f64();
+        Ok((wall, b.rebuilds() - r0))
+    })?;
+    let peak = proc_status_bytes("VmHWM")?;
+    let rate = n as f64 * steps as f64 / wall_s;
+    let contacts = b.state.contacts.len();
+    let row = Row {
+        workload: Workload::Bonded,
+        n,
+        threads,
+        steps,
+        wall_s,
+        particle_steps_per_s: rate,
+        ns_per_particle_step: 1e9 / rate,
+        peak_rss_bytes: peak,
+        baseline_rss_bytes: baseline,
+        bytes_per_particle: peak.saturating_sub(baseline) as f64 / n as f64,
+        coordination: 2.0 * bonds_per_particle,
+        rebuilds,
+        pairs_per_particle: contacts as f64 / n as f64,
+        settle_steps: BONDED_WARM_UP_STEPS,
+        bonds_per_particle,
+        bonds_broken: (b.state.cracks.len() - cracks0) as u64,
+        ke_ratio_at_start: ke0,
+        fingerprint: fingerprint(&b.state.particles),
+    };
+    std::io::stdout().flush()?;
+    Ok(row)
+}
+
+fn find(rows: &[Row], w: Workload, n: usize, t: usize) -> Option<&Row> {
+    rows.iter()
+        .find(|r| r.workload == w && r.n == n && r.threads == t)
 }
 
 /// The targets of the performance issue, from the measured rows.
 fn checks(rows: &[Row]) -> Vec<Check> {
     let mut out = Vec::new();
-    if let Some(r) = find(rows, 100_000, 1) {
+    // Dry: 2e7 particle-steps/s on one thread at 1e5; bonded: 1e7. Both: 1.7x on two threads.
+    for (w, target) in [(Workload::Dry, 2e7), (Workload::Bonded, 1e7)] {
+        let Some(r) = find(rows, w, 100_000, 1) else {
+            continue;
+        };
         out.push(Check {
-            name: "particle-steps/s, 1 thread, N = 1e5".into(),
+            name: format!("{}: particle-steps/s, 1 thread, N = 1e5", w.name()),
             value: r.particle_steps_per_s,
-            target: ">= 2e7".into(),
-            pass: r.particle_steps_per_s >= 2e7,
+            target: format!(">= {target:e}"),
+            pass: r.particle_steps_per_s >= target,
         });
-        if let Some(r2) = find(rows, 100_000, 2) {
+        if let Some(r2) = find(rows, w, 100_000, 2) {
             let s = r2.particle_steps_per_s / r.particle_steps_per_s;
             out.push(Check {
-                name: "speed-up 2 threads over 1, N = 1e5".into(),
+                name: format!("{}: speed-up 2 threads over 1, N = 1e5", w.name()),
                 value: s,
                 target: ">= 1.7".into(),
                 pass: s >= 1.7,
@@ -374,39 +521,59 @@ fn checks(rows: &[Row]) -> Vec<Check> {
     }
     if let Some(max) = rows
         .iter()
+        .filter(|r| r.workload == Workload::Dry)
         .map(|r| r.bytes_per_particle)
         .max_by(f64::total_cmp)
     {
         out.push(Check {
-            name: "peak bytes per particle, worst row".into(),
+            name: "dry: peak bytes per particle, worst row".into(),
             value: max,
             target: "<= 400".into(),
             pass: max <= 400.0,
         });
     }
     for t in [1, 2] {
-        if let (Some(a), Some(b)) = (find(rows, 10_000, t), find(rows, 1_000_000, t)) {
+        if let (Some(a), Some(b)) = (
+            find(rows, Workload::Dry, 10_000, t),
+            find(rows, Workload::Dry, 1_000_000, t),
+        ) {
             let ratio = b.ns_per_particle_step / a.ns_per_particle_step;
             out.push(Check {
-                name: format!("cost per particle-step, N = 1e6 over 1e4, {t} thread(s)"),
+                name: format!("dry: cost per particle-step, N = 1e6 over 1e4, {t} thread(s)"),
                 value: ratio,
                 target: "<= 1.5".into(),
                 pass: ratio <= 1.5,
             });
         }
     }
-    let mut sizes: Vec<usize> = rows.iter().map(|r| r.n).collect();
-    sizes.dedup();
-    for n in sizes {
+    let broken: u64 = rows
+        .iter()
+        .filter(|r| r.workload == Workload::Bonded)
+        .map(|r| r.bonds_broken)
+        .sum();
+    if rows.iter().any(|r| r.workload == Workload::Bonded) {
+        out.push(Check {
+            name: "bonded: bonds broken while timed, all rows".into(),
+            value: broken as f64,
+            target: "0 (elastic)".into(),
+            pass: broken == 0,
+        });
+    }
+    let mut keys: Vec<(Workload, usize)> = rows.iter().map(|r| (r.workload, r.n)).collect();
+    keys.dedup();
+    for (w, n) in keys {
         let prints: Vec<&str> = rows
             .iter()
-            .filter(|r| r.n == n)
+            .filter(|r| r.workload == w && r.n == n)
             .map(|r| r.fingerprint.as_str())
             .collect();
         if prints.len() > 1 {
             let same = prints.iter().all(|p| *p == prints[0]);
             out.push(Check {
-                name: format!("bit-identical final state across thread counts, N = {n}"),
+                name: format!(
+                    "{}: bit-identical final state across thread counts, N = {n}",
+                    w.name()
+                ),
                 value: if same { 1.0 } else { 0.0 },
                 target: "1 (identical)".into(),
                 pass: same,
@@ -418,7 +585,8 @@ fn checks(rows: &[Row]) -> Vec<Check> {
 
 fn print_table(rows: &[Row], checks: &[Check]) {
     println!(
-        "{:>9} {:>7} {:>6} {:>8} {:>15} {:>9} {:>10} {:>8} {:>6} {:>8} {:>9}",
+        "{:>7} {:>9} {:>7} {:>6} {:>8} {:>15} {:>9} {:>10} {:>8} {:>6} {:>8} {:>9}",
+        "load",
         "N",
         "threads",
         "steps",
@@ -433,7 +601,8 @@ fn print_table(rows: &[Row], checks: &[Check]) {
     );
     for r in rows {
         println!(
-            "{:>9} {:>7} {:>6} {:>8.3} {:>15.4e} {:>9.2} {:>10.1} {:>8.1} {:>6.3} {:>8} {:>9.1e}",
+            "{:>7} {:>9} {:>7} {:>6} {:>8.3} {:>15.4e} {:>9.2} {:>10.1} {:>8.1} {:>6.3} {:>8} {:>9.1e}",
+            r.workload.name(),
             r.n,
             r.threads,
             r.steps,
@@ -448,6 +617,7 @@ fn print_table(rows: &[Row], checks: &[Check]) {
         );
     }
     println!("B/part = (peak RSS - RSS before building) / N, each row in a fresh process");
+    println!("bonded rows: coord = 2 x intact bonds per disk; ke@start = KE after the warm-up / initial KE");
     for c in checks {
         println!(
             "[{}] {}: {:.4} (target {})",

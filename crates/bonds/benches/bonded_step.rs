@@ -10,66 +10,28 @@
 //!
 //! `cargo bench -p hfdem-bonds --bench bonded_step`
 //!
-//! The `cargo xtask bench` row ("Bonded specimen", BENCHMARKS.md) can reuse `xtask/src/bench.rs`
-//! as it is: a `--bonded` switch whose child process (`bench --child N T`) builds this specimen
-//! (a genesis specimen under a small biaxial confinement once genesis and servo walls exist)
-//! instead of tiling the dry bed, times the same fixed number of steps in a pool of T threads,
-//! and reports the same `Row` (particle-steps/s, bytes per particle) plus the bonds per particle
-//! and a check that no bond broke; the checks against the targets are 1e7
-//! particle-steps/s on 1 thread and 1.7x that on 2.
+//! The specimen is [`hfdem_bonds::workload::BondedBlock`], which the bonded rows of
+//! `cargo xtask bench` (`--workloads bonded`, N = 10^5 on 1 and 2 threads, against the issue's
+//! 1e7 particle-steps/s on 1 thread and 1.7x that on 2) time in fresh processes.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use hfdem_bonds::specimen::HexBlock;
-use hfdem_bonds::{install_bonds, InstallOptions, ParallelBondParams, ParallelBonds};
-use hfdem_core::*;
-use hfdem_particles::{Leapfrog, LinearContact, LinearContactParams};
+use hfdem_bonds::workload::{BondedBlock, BondedBlockConfig};
+use hfdem_core::{Pipeline, State};
 use std::hint::black_box;
 
-const R: f64 = 1e-3;
-
 fn specimen(side: usize, with_contact: bool) -> (State, Pipeline) {
-    let mut s = State::new(vec![Material {
-        density_kg_m3: 2650.0,
-        normal_stiffness_n_m: 7e9,
-        shear_stiffness_n_m: 2.8e9,
-        friction: 0.5,
-    }]);
-    s.gravity_m_s2 = DVec2::ZERO;
-    let block = HexBlock {
+    let config = BondedBlockConfig {
         columns: side,
         rows: side,
-        radius_m: R,
-        origin: DVec2::ZERO,
-        material: 0,
+        ..BondedBlockConfig::for_count(side * side).expect("a block")
     };
-    block.push(&mut s, 2650.0);
-    for q in 0..s.particles.len() {
-        let a = q as f64;
-        s.particles.velocity[q] = DVec2::new((a * 1.3).sin(), (a * 0.7).cos()) * 1e-3;
+    let b = if with_contact {
+        BondedBlock::build(config)
+    } else {
+        BondedBlock::build_without_contact(config)
     }
-    let opts = InstallOptions {
-        gap_tolerance_m: 1e-9 * R,
-        seed: 1,
-    };
-    install_bonds(&mut s, &ParallelBondParams::default(), &opts).expect("bonds");
-    let mut stages: Vec<Box<dyn Stage>> = vec![];
-    if with_contact {
-        stages.push(Box::new(LinearContact::new(LinearContactParams {
-            skin_m: 0.2 * R,
-            ..Default::default()
-        })));
-    }
-    stages.push(Box::new(ParallelBonds::new()));
-    stages.push(Box::new(Leapfrog {
-        local_damping: 0.7,
-        ..Default::default()
-    }));
-    let control = TimeStepControl::Auto {
-        safety_factor: 0.5,
-        every_steps: 100,
-    };
-    let p = Pipeline::build(stages, control, &mut s).expect("pipeline");
-    (s, p)
+    .expect("bonded block");
+    (b.state, b.pipeline)
 }
 
 fn bench_step(c: &mut Criterion) {

@@ -12,6 +12,7 @@
 //! | [`install_bonds`] | set-up | bond every pair with surface gap `<=` a tolerance, seeded strength spread | PFC genesis, last step |
 //! | [`CrackMonitor`] | stage, phase Monitor | new cracks to `/events` of the recording and to a CSV file | — |
 //! | [`specimen::HexBlock`] | set-up | a hexagonal block of equal touching disks (tests, benchmarks) | — |
+//! | [`workload::BondedBlock`] | set-up | the bonded benchmark specimen (a bonded hexagonal block with its pipeline) | — |
 //!
 //! ## Data
 //!
@@ -82,6 +83,7 @@ mod output;
 mod params;
 pub mod specimen;
 mod stage;
+pub mod workload;
 
 pub use install::{install_bonds, install_bonds_between, InstallOptions, InstallReport};
 pub use output::{
