@@ -9,9 +9,15 @@
 //! Parallel and deterministic, as the contact stage: bonds are evaluated in fixed chunks of
 //! [`CHUNK`] into per-bond slots, then each particle sums its bonds in increasing bond order;
 //! breaks are collected per chunk and applied in bond order. The bits never depend on the number
-//! of threads.
+//! of threads. Within a chunk the bonds go [`LANES`] at a time through
+//! [`crate::law::parallel_bond_lanes`] (the bond constants and loads read in place, the two
+//! bodies gathered), in an AVX2 or AVX-512 build chosen at run time; no fused multiply-add, so
+//! every lane gives the bits of the scalar [`crate::law::parallel_bond`].
 
-use crate::law::{geometry, parallel_bond, BondBody, BondLoad, BondProps};
+use crate::law::{
+    geometry, parallel_bond_lanes, BodyLanes, BondBody, BondLanesOut, BondLoad, BondProps,
+    LoadLanes, PropLanes, LANES,
+};
 use hfdem_core::{Access, BondList, Crack, DVec2, DtBound, Field, Phase, Stage, StageError, State};
 use hfdem_particles::neighbors::PairAdjacency;
 use rayon::prelude::*;
@@ -162,6 +168,203 @@ struct Slots<'a> {
     torque: &'a mut [[f64; 2]],
     sigma: &'a mut [f64],
     tau: &'a mut [f64],
+}
+
+/// A failed bond of one chunk: its index, how it failed, the energy it released.
+type Failure = (u32, hfdem_core::CrackKind, f64);
+
+/// The particle and bond arrays the bond kernel reads.
+struct BondView<'a> {
+    pos: &'a [DVec2],
+    vel: &'a [DVec2],
+    spin: &'a [f64],
+    rad: &'a [f64],
+    bi: &'a [u32],
+    bj: &'a [u32],
+    brad: &'a [f64],
+    bkn: &'a [f64],
+    bks: &'a [f64],
+    bsc: &'a [f64],
+    btc: &'a [f64],
+    bbeta: &'a [f64],
+    intact: &'a [bool],
+    dt: f64,
+}
+
+impl BondView<'_> {
+    /// Evaluates the intact bonds of one chunk into its slots ([`LANES`] at a time); returns
+    /// the failures in bond order.
+    fn run(&self, s: &mut Slots<'_>) -> Vec<Failure> {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx512f") {
+                // SAFETY: the CPU supports AVX-512F (checked just above).
+                return unsafe { self.run_avx512(s) };
+            }
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU supports AVX2 (checked just above).
+                return unsafe { self.run_avx2(s) };
+            }
+        }
+        self.run_generic(s)
+    }
+
+    /// The same code compiled for AVX2. No FMA: the bits of the portable build.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn run_avx2(&self, s: &mut Slots<'_>) -> Vec<Failure> {
+        self.run_generic(s)
+    }
+
+    /// The same code compiled for AVX-512F, again without FMA.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn run_avx512(&self, s: &mut Slots<'_>) -> Vec<Failure> {
+        self.run_generic(s)
+    }
+
+    #[inline(always)]
+    fn run_generic(&self, s: &mut Slots<'_>) -> Vec<Failure> {
+        let mut failed = Vec::new();
+        let len = s.normal.len();
+        let np = self.pos.len();
+        let (pos, vel, spin, rad) = (
+            &self.pos[..np],
+            &self.vel[..np],
+            &self.spin[..np],
+            &self.rad[..np],
+        );
+        let body = |q: usize| BondBody {
+            x: pos[q],
+            v: vel[q],
+            w: spin[q],
+            r: rad[q],
+        };
+        // this chunk's bonds, as slices of one length
+        let r = s.base..s.base + len;
+        let (bi, bj, intact) = (
+            &self.bi[r.clone()],
+            &self.bj[r.clone()],
+            &self.intact[r.clone()],
+        );
+        let (brad, bkn, bks) = (
+            &self.brad[r.clone()],
+            &self.bkn[r.clone()],
+            &self.bks[r.clone()],
+        );
+        let (bsc, btc, bbeta) = (&self.bsc[r.clone()], &self.btc[r.clone()], &self.bbeta[r]);
+        let props = |q: usize| BondProps {
+            radius_m: brad[q],
+            normal_stiffness_pa_m: bkn[q],
+            shear_stiffness_pa_m: bks[q],
+            tensile_strength_pa: bsc[q],
+            shear_strength_pa: btc[q],
+            moment_contribution: bbeta[q],
+        };
+        let mut lanes = BodyLanes::default();
+        let mut out = BondLanesOut::default();
+        // padded copies for a short last block
+        let mut pad = [[0.0f64; LANES]; 9];
+        let mut q0 = 0;
+        while q0 < len {
+            let cnt = LANES.min(len - q0);
+            let block = q0..q0 + cnt;
+            if !intact[block.clone()].iter().any(|&b| b) {
+                q0 += cnt;
+                continue;
+            }
+            // Every bond of the block is evaluated (a broken one is discarded below); a short
+            // block repeats its last bond in the spare lanes (results unused).
+            for l in 0..LANES {
+                let q = q0 + l.min(cnt - 1);
+                let (i, j) = (bi[q] as usize, bj[q] as usize);
+                assert!(i < np && j < np, "bond ({i}, {j}) out of range");
+                lanes.set(l, &body(i), &body(j));
+            }
+            {
+                if cnt == LANES {
+                    let p = PropLanes {
+                        rb: full(brad, q0).expect("full block"),
+                        kn: full(bkn, q0).expect("full block"),
+                        ks: full(bks, q0).expect("full block"),
+                        sc: full(bsc, q0).expect("full block"),
+                        tc: full(btc, q0).expect("full block"),
+                        beta: full(bbeta, q0).expect("full block"),
+                    };
+                    let ld = LoadLanes {
+                        fn_n: full(s.normal, q0).expect("full block"),
+                        fs_n: full(s.shear, q0).expect("full block"),
+                        m_nm: full(s.moment, q0).expect("full block"),
+                    };
+                    parallel_bond_lanes(&lanes, &p, &ld, self.dt, &mut out);
+                } else {
+                    let src: [&[f64]; 9] =
+                        [brad, bkn, bks, bsc, btc, bbeta, s.normal, s.shear, s.moment];
+                    for (dst, v) in pad.iter_mut().zip(src) {
+                        for (l, d) in dst.iter_mut().enumerate() {
+                            *d = v[q0 + l.min(cnt - 1)];
+                        }
+                    }
+                    let [rb, kn, ks, sc, tc, beta, f0, s0, m0] = &pad;
+                    let p = PropLanes {
+                        rb,
+                        kn,
+                        ks,
+                        sc,
+                        tc,
+                        beta,
+                    };
+                    let ld = LoadLanes {
+                        fn_n: f0,
+                        fs_n: s0,
+                        m_nm: m0,
+                    };
+                    parallel_bond_lanes(&lanes, &p, &ld, self.dt, &mut out);
+                }
+            }
+            // failures first (they need the loads before the step, still in the slots)
+            for l in 0..cnt {
+                let q = q0 + l;
+                if intact[q] && out.fail[l] != 0 {
+                    let kind = out.failure(l).expect("a failure");
+                    let before = BondLoad {
+                        normal_force_n: s.normal[q],
+                        shear_force_n: s.shear[q],
+                        moment_n_m: s.moment[q],
+                    };
+                    let e = released_energy_j(&props(q), &before, &out.load(l));
+                    failed.push(((s.base + q) as u32, kind, e));
+                }
+            }
+            // then the slots of the intact bonds (a failed one applies no force this step)
+            for l in 0..cnt {
+                let q = q0 + l;
+                if !intact[q] {
+                    continue;
+                }
+                s.normal[q] = out.fn_n[l];
+                s.shear[q] = out.fs_n[l];
+                s.moment[q] = out.m_nm[l];
+                s.sigma[q] = out.sigma[l];
+                s.tau[q] = out.tau[l];
+                if out.fail[l] != 0 {
+                    s.force[q] = DVec2::ZERO;
+                    s.torque[q] = [0.0; 2];
+                } else {
+                    s.force[q] = DVec2::new(out.fx[l], out.fy[l]);
+                    s.torque[q] = [out.ta[l], out.tb[l]];
+                }
+            }
+            q0 += cnt;
+        }
+        failed
+    }
+}
+
+/// The block of [`LANES`] values of `v` from `q0`, when `v` holds them all.
+#[inline(always)]
+fn full(v: &[f64], q0: usize) -> Option<&[f64; LANES]> {
+    v.get(q0..q0 + LANES).and_then(|x| x.try_into().ok())
 }
 
 impl Stage for ParallelBonds {
@@ -336,49 +539,25 @@ impl Stage for ParallelBonds {
                 base += len;
             }
         }
-        let failures: Vec<Vec<(u32, hfdem_core::CrackKind, f64)>> = tasks
+        let view = BondView {
+            pos,
+            vel,
+            spin,
+            rad,
+            bi,
+            bj,
+            brad,
+            bkn,
+            bks,
+            bsc,
+            btc,
+            bbeta,
+            intact,
+            dt,
+        };
+        let failures: Vec<Vec<Failure>> = tasks
             .into_par_iter()
-            .map(|s| {
-                let mut failed = Vec::new();
-                for q in 0..s.normal.len() {
-                    let k = s.base + q;
-                    if !intact[k] {
-                        continue;
-                    }
-                    let props = BondProps {
-                        radius_m: brad[k],
-                        normal_stiffness_pa_m: bkn[k],
-                        shear_stiffness_pa_m: bks[k],
-                        tensile_strength_pa: bsc[k],
-                        shear_strength_pa: btc[k],
-                        moment_contribution: bbeta[k],
-                    };
-                    let before = BondLoad {
-                        normal_force_n: s.normal[q],
-                        shear_force_n: s.shear[q],
-                        moment_n_m: s.moment[q],
-                    };
-                    let mut load = before;
-                    let a = body(bi[k] as usize);
-                    let c = body(bj[k] as usize);
-                    let out = parallel_bond(&props, &mut load, &a, &c, dt);
-                    s.normal[q] = load.normal_force_n;
-                    s.shear[q] = load.shear_force_n;
-                    s.moment[q] = load.moment_n_m;
-                    s.sigma[q] = out.sigma_max_pa;
-                    s.tau[q] = out.tau_max_pa;
-                    if let Some(kind) = out.failure {
-                        // Removed in this step: no force from it.
-                        s.force[q] = DVec2::ZERO;
-                        s.torque[q] = [0.0; 2];
-                        failed.push((k as u32, kind, released_energy_j(&props, &before, &load)));
-                    } else {
-                        s.force[q] = out.on_b;
-                        s.torque[q] = [out.torque_a, out.torque_b];
-                    }
-                }
-                failed
-            })
+            .map(|mut s| view.run(&mut s))
             .collect();
         // 2. Each particle sums its bonds in increasing bond order: first those where it is `j`
         // (their `i` is smaller, so they come earlier in the sorted list), then those where it is
