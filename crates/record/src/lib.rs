@@ -8,7 +8,7 @@
 //! | `/scenario` | `hfdem.Document` | the resolved scenario (reproduces the run from the file alone) |
 //! | `/particles` | `hfdem.ParticleFrame` | positions, radii, velocities, spins, angles, stage fields |
 //! | `/scene` | `foxglove.SceneUpdate` | particles as spheres (coloured by speed) and walls as lines |
-//! | `/scalars` | `hfdem.Scalars` | kinetic energy, contacts, ledger energies, wall reactions, dt |
+//! | `/scalars` | `hfdem.Scalars` | kinetic energy, contacts, ledger energies (broken bonds included), crack counts by kind, wall reactions, dt |
 //! | `/events` | `hfdem.Document` | discrete events (crack events once bonds exist) |
 //! | `/summary` | `hfdem.Document` | the run summary with every metric |
 //!
@@ -148,6 +148,17 @@ pub struct Scalars {
     /// recordings made before it was recorded.
     #[serde(default)]
     pub lubrication_j: f64,
+    /// Elastic energy of the parallel bonds broken so far, J (the ledger's `bond_broken_j`,
+    /// `hfdem-bonds`; 0 without bonds). Reads as 0 from older recordings.
+    #[serde(default)]
+    pub bond_broken_j: f64,
+    /// Tensile micro-cracks so far (the crack log's count; 0 without bonds). Reads as 0 from
+    /// older recordings.
+    #[serde(default)]
+    pub tensile_cracks: u64,
+    /// Shear micro-cracks so far. Reads as 0 from older recordings.
+    #[serde(default)]
+    pub shear_cracks: u64,
     /// Force of the particles on each wall, N.
     pub wall_reactions_n: Vec<[f64; 2]>,
 }
@@ -156,6 +167,7 @@ impl Scalars {
     /// The scalars of the current state.
     pub fn of(state: &State, run: u32) -> Self {
         let l = &state.ledger;
+        let cracks = state.cracks.counts();
         Self {
             run,
             step: state.clock.step,
@@ -168,6 +180,9 @@ impl Scalars {
             local_damping_j: l.local_damping_j,
             wall_work_j: l.wall_work_j,
             lubrication_j: l.lubrication_j,
+            bond_broken_j: l.bond_broken_j,
+            tensile_cracks: cracks.tensile,
+            shear_cracks: cracks.shear,
             wall_reactions_n: state
                 .walls
                 .list
@@ -841,7 +856,9 @@ mod tests {
     #[test]
     fn every_message_validates_against_its_schema() {
         let path = tmp("schemas");
-        let s = state();
+        let mut s = state();
+        s.ledger.bond_broken_j = 2.5e-7;
+        s.cracks.push(crack(0, hfdem_core::CrackKind::Shear));
         let mut r = Recorder::create(&path, &serde_json::json!({"case": "test"})).unwrap();
         r.frame(&s).unwrap();
         r.event(0.0, &serde_json::json!({"kind": "test"})).unwrap();
@@ -859,25 +876,64 @@ mod tests {
         std::fs::remove_file(&path).ok();
     }
 
+    fn crack(k: u32, kind: hfdem_core::CrackKind) -> hfdem_core::Crack {
+        hfdem_core::Crack {
+            time_s: 1e-4 * k as f64,
+            step: 10 * k as u64,
+            location_m: DVec2::new(1e-3 * k as f64, 0.0),
+            orientation_rad: 0.5,
+            length_m: 2e-3,
+            kind,
+            particles: [k, k + 1],
+            bond: k,
+            sigma_max_pa: 10e6,
+            tau_max_pa: 1e6,
+        }
+    }
+
     #[test]
-    fn scalars_carry_the_lubrication_work() {
-        let path = tmp("lubrication");
+    fn scalars_carry_the_lubrication_work_broken_bond_energy_and_crack_counts() {
+        use hfdem_core::CrackKind::{Shear, Tensile};
+        let path = tmp("ledger-cracks");
         let mut s = state();
         s.ledger.lubrication_j = 1.0 / 3.0 * 1e-9;
+        s.ledger.bond_broken_j = 1.0 / 7.0 * 1e-6;
+        for (k, kind) in [Tensile, Shear, Tensile, Tensile, Shear, Tensile]
+            .into_iter()
+            .enumerate()
+        {
+            s.cracks.push(crack(k as u32, kind));
+        }
         let mut r = Recorder::create(&path, &serde_json::json!({})).unwrap();
         r.frame(&s).unwrap();
         r.finish().unwrap();
         let back = read(&path).unwrap();
         assert_eq!(back.scalars.len(), 1);
+        let got = &back.scalars[0];
         assert_eq!(
-            back.scalars[0].lubrication_j.to_bits(),
+            got.lubrication_j.to_bits(),
             s.ledger.lubrication_j.to_bits()
         );
-        // a message of a recording made before the field existed still reads (as 0 J)
-        let mut old = serde_json::to_value(&back.scalars[0]).unwrap();
-        old.as_object_mut().unwrap().remove("lubrication_j");
+        assert_eq!(
+            got.bond_broken_j.to_bits(),
+            s.ledger.bond_broken_j.to_bits()
+        );
+        assert_eq!((got.tensile_cracks, got.shear_cracks), (4, 2));
+        assert_eq!(got, &Scalars::of(&s, 0));
+        // a message of a recording made before the fields existed still reads (as 0)
+        let mut old = serde_json::to_value(got).unwrap();
+        for f in [
+            "lubrication_j",
+            "bond_broken_j",
+            "tensile_cracks",
+            "shear_cracks",
+        ] {
+            assert!(old.as_object_mut().unwrap().remove(f).is_some(), "{f}");
+        }
         let parsed: Scalars = serde_json::from_value(old).unwrap();
         assert_eq!(parsed.lubrication_j, 0.0);
+        assert_eq!(parsed.bond_broken_j, 0.0);
+        assert_eq!((parsed.tensile_cracks, parsed.shear_cracks), (0, 0));
         std::fs::remove_file(&path).ok();
     }
 
