@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 /// The case `cargo xtask run` runs when none is named.
-const DEFAULT_CASE: &str = "gravity-packing";
+const DEFAULT_CASE: &str = "hydrofrac";
 
 #[derive(Parser)]
 #[command(name = "cargo xtask", about = "hfdem: run study cases and benchmarks")]

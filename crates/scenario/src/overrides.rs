@@ -40,8 +40,9 @@ pub fn apply(scenario: &Scenario, assignments: &[String]) -> Result<Scenario, Sc
     })
 }
 
-/// Parses a command-line value: JSON first (numbers, booleans, arrays, null), RON-style tuples
-/// `(a, b)` as arrays, `Some(x)` as `x`, `None` as null, anything else as a string.
+/// Parses a command-line value: JSON first (numbers, booleans, arrays, null), RON enum variants
+/// with fields `Name(a: 1, b: 2)`, RON-style tuples `(a, b)` as arrays, `Some(x)` as `x`, `None`
+/// as null, anything else as a string.
 fn parse_value(raw: &str, old: &Value) -> Value {
     let mut s = raw.to_string();
     if let Some(inner) = s.strip_prefix("Some(").and_then(|r| r.strip_suffix(')')) {
@@ -49,6 +50,23 @@ fn parse_value(raw: &str, old: &Value) -> Value {
     }
     if s == "None" {
         return Value::Null;
+    }
+    // a RON enum variant with fields, `Name(field: value, ...)`: `{"Name": {...}}`
+    if let Some(open) = s.find('(') {
+        let name = &s[..open];
+        if s.ends_with(')')
+            && name.starts_with(|c: char| c.is_ascii_uppercase())
+            && name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+        {
+            if let Some(fields) = ron::from_str::<ron::Value>(&s[open..])
+                .ok()
+                .and_then(|v| serde_json::to_value(v).ok())
+            {
+                let mut m = serde_json::Map::new();
+                m.insert(name.to_string(), fields);
+                return Value::Object(m);
+            }
+        }
     }
     if s.starts_with('(') && s.ends_with(')') {
         s = format!("[{}]", &s[1..s.len() - 1]);
