@@ -198,6 +198,7 @@ pub struct PoreNetwork {
     chan_side: Vec<u8>,
     conductance: Vec<f64>,
     contact_point: Vec<DVec2>,
+    edge_angle: Vec<f64>,
     // domains
     stored: Vec<f64>,
     /// Part of `stored` that entered through the borehole (a tracer, upwind-advected).
@@ -250,6 +251,7 @@ impl PoreNetwork {
             chan_side: Vec::new(),
             conductance: Vec::new(),
             contact_point: Vec::new(),
+            edge_angle: Vec::new(),
             stored: Vec::new(),
             injected_store: Vec::new(),
             frac: Vec::new(),
@@ -499,6 +501,7 @@ impl PoreNetwork {
         let m = t.edge_count();
         self.contact_point.clear();
         self.conductance.clear();
+        self.edge_angle.clear();
         let c = &state.contacts;
         let b = &state.bonds;
         for e in 0..m {
@@ -509,6 +512,8 @@ impl PoreNetwork {
             let dist = d.length();
             self.contact_point
                 .push(p.position[i] + d * (ri / (ri + rj)));
+            // one atan2 per edge: the reverse direction is this plus pi
+            self.edge_angle.push(d.y.atan2(d.x));
             let gap = dist - ri - rj;
             let kc = self.edge_contact[e];
             let kb = self.edge_bond[e];
@@ -539,15 +544,24 @@ impl PoreNetwork {
             let o = p.position[t.origin(hs[0]) as usize];
             let mut area2 = 0.0;
             let mut sectors = 0.0;
-            for (k, &h) in hs.iter().enumerate() {
-                let hn = hs[(k + 1) % hs.len()];
+            let angle = |h: u32| -> f64 {
+                let a = self.edge_angle[(h >> 1) as usize];
+                if h & 1 == 0 {
+                    a
+                } else {
+                    a + std::f64::consts::PI
+                }
+            };
+            let n = hs.len();
+            for k in 0..n {
+                let h = hs[k];
+                let hn = hs[if k + 1 == n { 0 } else { k + 1 }];
                 let u = t.origin(h) as usize;
                 let v = t.target(h) as usize;
-                let w = t.target(hn) as usize;
                 area2 += cross(p.position[u] - o, p.position[v] - o);
-                let a = p.position[w] - p.position[v];
-                let bb = p.position[u] - p.position[v];
-                let mut theta = cross(a, bb).atan2(a.dot(bb));
+                // the interior angle at v: from the direction v -> w counter-clockwise to v -> u
+                let mut theta = angle(h ^ 1) - angle(hn);
+                theta -= std::f64::consts::TAU * (theta / std::f64::consts::TAU).floor();
                 if theta <= 0.0 {
                     theta += std::f64::consts::TAU;
                 }

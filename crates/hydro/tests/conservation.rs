@@ -279,3 +279,62 @@ fn extreme_fluids_stay_finite_bounded_and_conservative() {
         }
     }
 }
+
+/// A staged pressure schedule holds the borehole at each stage's pressure, and the ledger books
+/// the fluid that took.
+#[test]
+fn staged_borehole_pressure_follows_its_schedule() {
+    let (mut state, centre) = holed_block();
+    let mut params = HydroParams::new(FluidParams {
+        initial_aperture_m: 1e-6,
+        ..FluidParams::default()
+    });
+    params.borehole = Some(Borehole {
+        centre_m: centre,
+        loading: BoreholeLoading::Staged {
+            stages: vec![
+                hfdem_hydro::PressureStage {
+                    until_s: 2e-5,
+                    pressure_pa: 2e6,
+                },
+                hfdem_hydro::PressureStage {
+                    until_s: 4e-5,
+                    pressure_pa: 5e6,
+                },
+            ],
+        },
+    });
+    let handle = HydroHandle::default();
+    let stages: Vec<Box<dyn Stage>> = vec![
+        Box::new(LinearContact::new(LinearContactParams {
+            skin_m: 1e-4,
+            ..Default::default()
+        })),
+        Box::new(ParallelBonds::new()),
+        Box::new(PoreNetwork::new(params).with_handle(handle.clone())),
+        Box::new(Leapfrog {
+            local_damping: 0.7,
+            ..Leapfrog::default()
+        }),
+    ];
+    let mut pipe = Pipeline::build(stages, TimeStepControl::Fixed(1e-8), &mut state).unwrap();
+    let mut seen = Vec::new();
+    while state.clock.time_s < 6e-5 {
+        pipe.run_steps(&mut state, 100).unwrap();
+        let r = handle.get();
+        seen.push((
+            r.time_s,
+            r.borehole_pressure_pa.unwrap(),
+            r.injected_m3,
+            r.mass_balance_error(),
+        ));
+    }
+    for &(t, p, _, err) in &seen {
+        let want = if t < 2e-5 { 2e6 } else { 5e6 };
+        assert_eq!(p, want, "at {t:e} s");
+        assert!(err.abs() < 1e-9);
+    }
+    // fluid went in at each stage change (the borehole and the rock around it take it)
+    let injected: Vec<f64> = seen.iter().map(|s| s.2).collect();
+    assert!(injected.last().unwrap() > &injected[0]);
+}
