@@ -55,6 +55,8 @@ pub struct Pipeline {
     /// Indices into `stages`, sorted by phase (stable, so listing order holds within a phase).
     order: Vec<usize>,
     control: TimeStepControl,
+    /// Wall time spent in each stage's `run`, ns (LAMMPS-style timing breakdown).
+    times_ns: Vec<u64>,
 }
 
 impl std::fmt::Debug for Pipeline {
@@ -124,10 +126,12 @@ impl Pipeline {
         }
         let mut order: Vec<usize> = (0..stages.len()).collect();
         order.sort_by_key(|&k| stages[k].phase());
+        let times_ns = vec![0; stages.len()];
         let mut p = Self {
             stages,
             order,
             control,
+            times_ns,
         };
         for &k in &p.order {
             p.stages[k].setup(state)?;
@@ -199,7 +203,9 @@ impl Pipeline {
                 Self::advance(state);
                 advanced = true;
             }
+            let t0 = std::time::Instant::now();
             self.stages[k].run(state)?;
+            self.times_ns[k] += t0.elapsed().as_nanos() as u64;
         }
         if !advanced {
             Self::advance(state);
@@ -219,6 +225,21 @@ impl Pipeline {
             self.step(state)?;
         }
         Ok(())
+    }
+
+    /// Wall time spent in each stage since the pipeline was built (or the timings reset), in
+    /// listing order: `(stage name, seconds)`. The clock costs some 20 ns per stage and step.
+    pub fn stage_timings(&self) -> Vec<(String, f64)> {
+        self.stages
+            .iter()
+            .zip(&self.times_ns)
+            .map(|(s, &t)| (s.name().to_string(), t as f64 * 1e-9))
+            .collect()
+    }
+
+    /// Zeroes the stage timings.
+    pub fn reset_timings(&mut self) {
+        self.times_ns.iter_mut().for_each(|t| *t = 0);
     }
 
     /// Mutable access to a stage by name (for drivers that adjust parameters mid-run).

@@ -191,6 +191,7 @@ pub struct PoreNetwork {
     edge_bond: Vec<u32>,
     bond_keys: Vec<(u64, u32)>,
     crack_keys: Vec<u64>,
+    open_cracks: Vec<u64>,
     seen_cracks: usize,
     // channels (per edge)
     chan_a: Vec<u32>,
@@ -198,7 +199,12 @@ pub struct PoreNetwork {
     chan_side: Vec<u8>,
     conductance: Vec<f64>,
     contact_point: Vec<DVec2>,
-    edge_angle: Vec<f64>,
+    /// Direction angle of each edge `i -> j`, tracked continuously between topology changes.
+    edge_alpha: Vec<f64>,
+    /// The edge vector `x_j - x_i` of the last step.
+    edge_dir: Vec<DVec2>,
+    edges: EdgeStatics,
+    corners: Corners,
     // domains
     stored: Vec<f64>,
     /// Part of `stored` that entered through the borehole (a tracer, upwind-advected).
@@ -227,6 +233,51 @@ pub struct PoreNetwork {
 }
 
 const SIDE_NONE: u8 = 255;
+
+/// Per-edge constants of a topology (structure of arrays).
+#[derive(Debug, Clone, Default)]
+struct EdgeStatics {
+    i: Vec<u32>,
+    j: Vec<u32>,
+    frac_i: Vec<f64>,
+    radius_sum: Vec<f64>,
+    f0: Vec<f64>,
+    cond_coef: Vec<f64>,
+}
+
+impl EdgeStatics {
+    fn clear(&mut self) {
+        self.i.clear();
+        self.j.clear();
+        self.frac_i.clear();
+        self.radius_sum.clear();
+        self.f0.clear();
+        self.cond_coef.clear();
+    }
+}
+
+/// The corners of every domain, flattened: corner `k` sits at node `v[k]` between the
+/// half-edges `u -> v` and `out[k]`; `back[k]` is `v -> u`.
+#[derive(Debug, Clone, Default)]
+struct Corners {
+    start: Vec<u32>,
+    u: Vec<u32>,
+    v: Vec<u32>,
+    back: Vec<u32>,
+    out: Vec<u32>,
+    half_r2: Vec<f64>,
+}
+
+impl Corners {
+    fn clear(&mut self) {
+        self.start.clear();
+        self.u.clear();
+        self.v.clear();
+        self.back.clear();
+        self.out.clear();
+        self.half_r2.clear();
+    }
+}
 const CG_TOL: f64 = 1e-13;
 
 impl PoreNetwork {
@@ -245,13 +296,17 @@ impl PoreNetwork {
             edge_bond: Vec::new(),
             bond_keys: Vec::new(),
             crack_keys: Vec::new(),
+            open_cracks: Vec::new(),
             seen_cracks: 0,
             chan_a: Vec::new(),
             chan_b: Vec::new(),
             chan_side: Vec::new(),
             conductance: Vec::new(),
             contact_point: Vec::new(),
-            edge_angle: Vec::new(),
+            edge_alpha: Vec::new(),
+            edge_dir: Vec::new(),
+            edges: EdgeStatics::default(),
+            corners: Corners::default(),
             stored: Vec::new(),
             injected_store: Vec::new(),
             frac: Vec::new(),
@@ -331,6 +386,7 @@ impl PoreNetwork {
         self.edge_contact.clone_from(&self.cand_contact);
         self.edge_bond.clone_from(&self.cand_bond);
         self.classify_channels(state);
+        self.prepare_static(state);
         self.geometry(state);
         let kf = self.params.fluid.bulk_modulus_pa;
         let p0 = self.params.fluid.initial_pressure_pa;
@@ -391,45 +447,36 @@ impl PoreNetwork {
     fn collect_edges(&mut self, state: &State) {
         let c = &state.contacts;
         let p = &state.particles;
-        let ratio = self.params.fluid.open_crack_max_gap_ratio;
-        self.cand_key.clear();
-        self.cand_contact.clear();
-        self.cand_bond.clear();
-        let (mut ic, mut ib, mut ik) = (0usize, 0usize, 0usize);
-        let next_contact = |ic: &mut usize| -> Option<(u64, u32)> {
-            while *ic < c.len() {
-                let k = *ic;
-                *ic += 1;
-                if c.overlap_m[k] > 0.0 {
-                    return Some((pair_key(c.i[k], c.j[k]), k as u32));
-                }
-            }
-            None
-        };
-        let crack_open = |key: u64| -> bool {
+        let ratio = 0.5 * self.params.fluid.open_crack_max_gap_ratio;
+        // the broken pairs still close enough to be channels (few)
+        self.open_cracks.clear();
+        for &key in &self.crack_keys {
             let (i, j) = key_pair(key);
             let (i, j) = (i as usize, j as usize);
             let rs = p.radius[i] + p.radius[j];
-            let gap = (p.position[j] - p.position[i]).length() - rs;
-            gap < ratio * 0.5 * rs
-        };
-        let next_crack = |ik: &mut usize| -> Option<u64> {
-            while *ik < self.crack_keys.len() {
-                let key = self.crack_keys[*ik];
-                *ik += 1;
-                if crack_open(key) {
-                    return Some(key);
-                }
+            if (p.position[j] - p.position[i]).length() - rs < ratio * rs {
+                self.open_cracks.push(key);
             }
-            None
-        };
-        let mut nc = next_contact(&mut ic);
-        let mut nb = self.bond_keys.get(ib).copied();
-        let mut nk = next_crack(&mut ik);
+        }
+        self.cand_key.clear();
+        self.cand_contact.clear();
+        self.cand_bond.clear();
+        let (ci, cj, ov) = (&c.i[..], &c.j[..], &c.overlap_m[..]);
+        let bonds = &self.bond_keys[..];
+        let cracks = &self.open_cracks[..];
+        let (nc, nb, nk) = (ci.len(), bonds.len(), cracks.len());
+        let (mut ic, mut ib, mut ik) = (0usize, 0usize, 0usize);
+        while ic < nc && ov[ic] <= 0.0 {
+            ic += 1;
+        }
         loop {
-            let kc = nc.map_or(u64::MAX, |x| x.0);
-            let kb = nb.map_or(u64::MAX, |x| x.0);
-            let kk = nk.unwrap_or(u64::MAX);
+            let kc = if ic < nc {
+                pair_key(ci[ic], cj[ic])
+            } else {
+                u64::MAX
+            };
+            let kb = if ib < nb { bonds[ib].0 } else { u64::MAX };
+            let kk = if ik < nk { cracks[ik] } else { u64::MAX };
             let key = kc.min(kb).min(kk);
             if key == u64::MAX {
                 break;
@@ -437,16 +484,18 @@ impl PoreNetwork {
             let mut contact = NONE;
             let mut bond = NONE;
             if kc == key {
-                contact = nc.map_or(NONE, |x| x.1);
-                nc = next_contact(&mut ic);
+                contact = ic as u32;
+                ic += 1;
+                while ic < nc && ov[ic] <= 0.0 {
+                    ic += 1;
+                }
             }
             if kb == key {
-                bond = nb.map_or(NONE, |x| x.1);
+                bond = bonds[ib].1;
                 ib += 1;
-                nb = self.bond_keys.get(ib).copied();
             }
             if kk == key {
-                nk = next_crack(&mut ik);
+                ik += 1;
             }
             self.cand_key.push(key);
             self.cand_contact.push(contact);
@@ -493,79 +542,134 @@ impl PoreNetwork {
         }
     }
 
-    /// Contact points, conductances and domain volumes at the current positions.
-    fn geometry(&mut self, state: &State) {
+    /// The per-topology constants of the step loops: each edge's ends and radius terms, each
+    /// domain's corners flattened (built after every topology change).
+    fn prepare_static(&mut self, state: &State) {
         let p = &state.particles;
         let f = &self.params.fluid;
         let t = &self.topo;
         let m = t.edge_count();
-        self.contact_point.clear();
-        self.conductance.clear();
-        self.edge_angle.clear();
-        let c = &state.contacts;
-        let b = &state.bonds;
-        for e in 0..m {
-            let (i, j) = key_pair(t.edge_key[e]);
-            let (i, j) = (i as usize, j as usize);
-            let (ri, rj) = (p.radius[i], p.radius[j]);
-            let d = p.position[j] - p.position[i];
-            let dist = d.length();
-            self.contact_point
-                .push(p.position[i] + d * (ri / (ri + rj)));
-            // one atan2 per edge: the reverse direction is this plus pi
-            self.edge_angle.push(d.y.atan2(d.x));
-            let gap = dist - ri - rj;
-            let kc = self.edge_contact[e];
-            let kb = self.edge_bond[e];
-            let aperture = if kb != NONE || gap <= 0.0 {
-                // intact bond or touching: closing under the compressive normal force
-                let mut fnc = 0.0;
-                if kc != NONE && dist > 0.0 {
-                    fnc += (c.force_on_j_n[kc as usize].dot(d / dist)).max(0.0);
-                }
-                if kb != NONE {
-                    fnc += b.normal_force_n[kb as usize].max(0.0);
-                }
-                let f0 = f.half_closure_stress_pa * (ri + rj) * BOND_THICKNESS_M;
-                f.initial_aperture_m * f0 / (f0 + fnc)
-            } else {
-                f.initial_aperture_m + gap
-            };
-            let length = ri + rj;
-            self.conductance.push(
-                aperture * aperture * aperture * BOND_THICKNESS_M
-                    / (12.0 * f.viscosity_pa_s * length),
-            );
+        let e = &mut self.edges;
+        e.clear();
+        for k in 0..m {
+            let (i, j) = key_pair(t.edge_key[k]);
+            let (ri, rj) = (p.radius[i as usize], p.radius[j as usize]);
+            e.i.push(i);
+            e.j.push(j);
+            e.frac_i.push(ri / (ri + rj));
+            e.radius_sum.push(ri + rj);
+            e.f0.push(f.half_closure_stress_pa * (ri + rj) * BOND_THICKNESS_M);
+            e.cond_coef
+                .push(BOND_THICKNESS_M / (12.0 * f.viscosity_pa_s * (ri + rj)));
         }
-        let nd = t.domain_count();
-        self.volume.clear();
-        for d in 0..nd as u32 {
+        // exact edge angles after a topology change; the steps in between track them
+        self.edge_dir.clear();
+        self.edge_alpha.clear();
+        for k in 0..m {
+            let d = p.position[e.j[k] as usize] - p.position[e.i[k] as usize];
+            self.edge_dir.push(d);
+            self.edge_alpha.push(d.y.atan2(d.x));
+        }
+        let c = &mut self.corners;
+        c.clear();
+        for d in 0..t.domain_count() as u32 {
+            c.start.push(c.u.len() as u32);
             let hs = t.domain_half_edges(d);
-            let o = p.position[t.origin(hs[0]) as usize];
-            let mut area2 = 0.0;
-            let mut sectors = 0.0;
-            let angle = |h: u32| -> f64 {
-                let a = self.edge_angle[(h >> 1) as usize];
-                if h & 1 == 0 {
-                    a
-                } else {
-                    a + std::f64::consts::PI
-                }
-            };
             let n = hs.len();
             for k in 0..n {
                 let h = hs[k];
                 let hn = hs[if k + 1 == n { 0 } else { k + 1 }];
-                let u = t.origin(h) as usize;
-                let v = t.target(h) as usize;
+                let v = t.target(h);
+                c.u.push(t.origin(h));
+                c.v.push(v);
+                c.back.push(h ^ 1);
+                c.out.push(hn);
+                c.half_r2
+                    .push(0.5 * p.radius[v as usize] * p.radius[v as usize]);
+            }
+        }
+        c.start.push(c.u.len() as u32);
+    }
+
+    /// Contact points, conductances and domain volumes at the current positions.
+    fn geometry(&mut self, state: &State) {
+        let p = &state.particles;
+        let f = &self.params.fluid;
+        let m = self.edges.i.len();
+        self.contact_point.clear();
+        self.conductance.clear();
+        let c = &state.contacts;
+        let b = &state.bonds;
+        let w0 = f.initial_aperture_m;
+        let e = &self.edges;
+        for k in 0..m {
+            let (i, j) = (e.i[k] as usize, e.j[k] as usize);
+            let d = p.position[j] - p.position[i];
+            let dist = d.length();
+            self.contact_point.push(p.position[i] + d * e.frac_i[k]);
+            // the edge turned by atan(x), x = (d_old x d) / (d_old . d): a series for the
+            // small turns of a step (truncation below 1e-21 rad for |x| < 1e-3), atan2 else
+            let prev = self.edge_dir[k];
+            let (xc, xd) = (cross(prev, d), prev.dot(d));
+            let mut alpha = if xd > 0.0 && xc.abs() < 1e-3 * xd {
+                let x = xc / xd;
+                let x2 = x * x;
+                self.edge_alpha[k] + x * (1.0 - x2 * (1.0 / 3.0 - 0.2 * x2))
+            } else {
+                d.y.atan2(d.x)
+            };
+            if alpha.abs() > std::f64::consts::PI {
+                alpha -= std::f64::consts::TAU * (alpha / std::f64::consts::TAU).round();
+            }
+            self.edge_alpha[k] = alpha;
+            self.edge_dir[k] = d;
+            let gap = dist - e.radius_sum[k];
+            let kc = self.edge_contact[k];
+            let kb = self.edge_bond[k];
+            let aperture = if kb != NONE || gap <= 0.0 {
+                // intact bond or touching: closing under the compressive normal force
+                let mut fnc = 0.0;
+                if kc != NONE && dist > 0.0 {
+                    fnc += (c.force_on_j_n[kc as usize].dot(d) / dist).max(0.0);
+                }
+                if kb != NONE {
+                    fnc += b.normal_force_n[kb as usize].max(0.0);
+                }
+                w0 * e.f0[k] / (e.f0[k] + fnc)
+            } else {
+                w0 + gap
+            };
+            self.conductance
+                .push(aperture * aperture * aperture * e.cond_coef[k]);
+        }
+        let cs = &self.corners;
+        let nd = cs.start.len().saturating_sub(1);
+        self.volume.clear();
+        const TAU: f64 = std::f64::consts::TAU;
+        const PI: f64 = std::f64::consts::PI;
+        for d in 0..nd {
+            let (a, z) = (cs.start[d] as usize, cs.start[d + 1] as usize);
+            let o = p.position[cs.u[a] as usize];
+            let mut area2 = 0.0;
+            let mut sectors = 0.0;
+            for k in a..z {
+                let (u, v) = (cs.u[k] as usize, cs.v[k] as usize);
                 area2 += cross(p.position[u] - o, p.position[v] - o);
                 // the interior angle at v: from the direction v -> w counter-clockwise to v -> u
-                let mut theta = angle(h ^ 1) - angle(hn);
-                theta -= std::f64::consts::TAU * (theta / std::f64::consts::TAU).floor();
+                let (hb, ho) = (cs.back[k], cs.out[k]);
+                let mut theta = self.edge_alpha[(hb >> 1) as usize]
+                    - self.edge_alpha[(ho >> 1) as usize]
+                    + PI * ((hb & 1) as f64 - (ho & 1) as f64);
                 if theta <= 0.0 {
-                    theta += std::f64::consts::TAU;
+                    theta += TAU;
                 }
-                sectors += 0.5 * theta * p.radius[v] * p.radius[v];
+                if theta <= 0.0 {
+                    theta += TAU;
+                }
+                if theta > TAU {
+                    theta -= TAU;
+                }
+                sectors += theta * cs.half_r2[k];
             }
             let area = 0.5 * area2;
             self.volume
@@ -579,9 +683,10 @@ impl PoreNetwork {
     fn rebuild(&mut self, state: &State) {
         let pos = &state.particles.position;
         let old = std::mem::replace(&mut self.topo, Topology::build(pos, &self.cand_key));
-        self.edge_contact.clone_from(&self.cand_contact);
-        self.edge_bond.clone_from(&self.cand_bond);
+        std::mem::swap(&mut self.edge_contact, &mut self.cand_contact);
+        std::mem::swap(&mut self.edge_bond, &mut self.cand_bond);
         self.classify_channels(state);
+        self.prepare_static(state);
         self.geometry(state);
         let (nold, nnew) = (old.domain_count(), self.topo.domain_count());
         // an old domain with a side now on the exterior has opened to the outside: its fluid
@@ -806,13 +911,19 @@ impl PoreNetwork {
                 self.sum_c[a as usize] += c;
             }
         }
-        let mut min_dt = f64::INFINITY;
+        // the smallest V / sum c, compared cross-multiplied (one division at the end)
+        let (mut best_v, mut best_c) = (1.0f64, 0.0f64);
         for d in 0..nd {
-            if d as u32 == dir_d || self.sum_c[d] <= 0.0 {
-                continue;
+            let (v, c) = (self.volume[d], self.sum_c[d]);
+            if d as u32 != dir_d && c > 0.0 && v * best_c < best_v * c {
+                (best_v, best_c) = (v, c);
             }
-            min_dt = min_dt.min(self.volume[d] / (kf * self.sum_c[d]));
         }
+        let min_dt = if best_c > 0.0 {
+            best_v / (kf * best_c)
+        } else {
+            f64::INFINITY
+        };
         self.last_min_dt = min_dt;
         let safety = self.params.explicit_safety;
         self.p_flux.clear();
@@ -856,7 +967,7 @@ impl PoreNetwork {
             let imp = d as u32 != dir_d
                 && match mode {
                     FluidUpdate::Implicit => true,
-                    _ => self.sum_c[d] > 0.0 && dt > safety * self.volume[d] / (kf * self.sum_c[d]),
+                    _ => dt * kf * self.sum_c[d] > safety * self.volume[d],
                 };
             n_imp += imp as usize;
             self.implicit.push(imp);
@@ -876,7 +987,10 @@ impl PoreNetwork {
         }
         let mut iterations = 0;
         if n_imp > 0 {
-            for _pass in 0..6 {
+            // an unsaturated region fills from its saturated rim one layer of domains per pass:
+            // as many passes as it takes (bounded by the domain count)
+            let mut converged = false;
+            for _pass in 0..nd + 2 {
                 iterations += self.solve_implicit(state, dt, q_in, dir_d)?;
                 // active set: saturated domains below zero pressure empty out; unsaturated ones
                 // that would overfill become saturated
@@ -898,8 +1012,17 @@ impl PoreNetwork {
                 }
                 self.gain = gain;
                 if !changed {
+                    converged = true;
                     break;
                 }
+            }
+            if !converged {
+                return Err(self.unstable(
+                    state,
+                    "implicit pressure solve",
+                    "the saturated / partly dry set of the domains did not settle".into(),
+                    "lower the time step safety factor, or raise the viscosity or lower the fluid bulk modulus",
+                ));
             }
         }
         self.apply_fluxes(dt, q_in);
@@ -1076,21 +1199,18 @@ impl PoreNetwork {
     /// two channels at that corner; it passes through the centre (no torque) and the forces of a
     /// closed domain sum to zero.
     fn apply_pressure_forces(&self, state: &mut State) {
-        let t = &self.topo;
+        let cs = &self.corners;
         let f = &mut state.particles.force;
-        for d in 0..t.domain_count() as u32 {
-            let pr = self.pressure[d as usize];
+        for d in 0..self.pressure.len() {
+            let pr = self.pressure[d] * BOND_THICKNESS_M;
             if pr == 0.0 {
                 continue;
             }
-            let hs = t.domain_half_edges(d);
-            for (k, &h) in hs.iter().enumerate() {
-                let hn = hs[(k + 1) % hs.len()];
-                let v = t.target(h) as usize;
-                let c_in = self.contact_point[(h >> 1) as usize];
-                let c_out = self.contact_point[(hn >> 1) as usize];
+            for k in cs.start[d] as usize..cs.start[d + 1] as usize {
+                let c_in = self.contact_point[(cs.back[k] >> 1) as usize];
+                let c_out = self.contact_point[(cs.out[k] >> 1) as usize];
                 let s = c_out - c_in;
-                f[v] += pr * BOND_THICKNESS_M * DVec2::new(s.y, -s.x);
+                f[cs.v[k] as usize] += pr * DVec2::new(s.y, -s.x);
             }
         }
     }
@@ -1231,8 +1351,8 @@ impl Stage for PoreNetwork {
         if rebuilt {
             self.rebuild(state);
         } else {
-            self.edge_contact.clone_from(&self.cand_contact);
-            self.edge_bond.clone_from(&self.cand_bond);
+            std::mem::swap(&mut self.edge_contact, &mut self.cand_contact);
+            std::mem::swap(&mut self.edge_bond, &mut self.cand_bond);
             self.geometry(state);
         }
         let dt = state.clock.dt_s;

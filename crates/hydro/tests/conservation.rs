@@ -67,7 +67,7 @@ fn cloud(rng: &mut ChaCha8Rng, columns: usize, rows: usize, r: f64) -> State {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(24))]
+    #![proptest_config(ProptestConfig::with_cases(64))]
     /// Random small networks whose contacts open and close every few steps: injected + inflow
     /// = stored change + outflow + released, to 1e-9 of the exchanged volume, at every step;
     /// every closed domain's pressure forces sum to zero.

@@ -31,7 +31,7 @@ pub fn breakdown_references(s: &Hydrofrac, t: f64) -> (f64, f64) {
 /// What the analysis of one injection found.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FractureFigures {
-    /// Peak borehole pressure, Pa.
+    /// Peak borehole pressure, Pa (NaN when the injection made no crack).
     pub breakdown_pa: f64,
     /// Borehole pressure at the first crack, Pa.
     pub initiation_pa: f64,
@@ -88,7 +88,12 @@ pub fn analyse(inj: &Injection) -> FractureFigures {
     let last = inj.samples.last().map_or(f64::NAN, |s| s.pressure_pa);
     let last = if last.is_finite() { last } else { 0.0 };
     FractureFigures {
-        breakdown_pa: inj.peak.0,
+        // no crack, no breakdown (the peak is then the start of a borehole that leaks off)
+        breakdown_pa: if cracks.is_empty() {
+            f64::NAN
+        } else {
+            inj.peak.0
+        },
         initiation_pa: inj.initiation.0,
         angle_to_sigma_max_deg: angle,
         length_m: length,
@@ -223,6 +228,36 @@ pub fn run(
         "confinement steps",
         "-",
         inj.confine_steps as f64,
+    ));
+    // LAMMPS-style breakdown of the injection's wall time by stage
+    let total: f64 = inj.stage_timings.iter().map(|t| t.1).sum();
+    for (name, t) in &inj.stage_timings {
+        m.push(Metric::info(
+            format!("injection wall time share: {name}"),
+            "-",
+            t / total,
+        ));
+    }
+    let fluid = inj
+        .stage_timings
+        .iter()
+        .find(|t| t.0 == "pore-network")
+        .map_or(0.0, |t| t.1);
+    let mech: f64 = inj
+        .stage_timings
+        .iter()
+        .filter(|t| ["linear-contact", "parallel-bonds", "leapfrog"].contains(&t.0.as_str()))
+        .map(|t| t.1)
+        .sum();
+    m.push(Metric::info(
+        "fluid stage time / mechanics (contact + bonds + integration) time",
+        "-",
+        fluid / mech,
+    ));
+    m.push(Metric::info(
+        "domain updates per second of fluid-stage time",
+        "1/s",
+        inj.readout.domains as f64 * inj.injection_steps as f64 / fluid,
     ));
     m.push(Metric::info(
         format!("stopped: {}", inj.stop_reason),

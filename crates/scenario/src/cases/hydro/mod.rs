@@ -71,6 +71,10 @@ pub struct Injection {
     pub r_max_m: f64,
     /// Which update the fluid used, as a phrase.
     pub update_note: String,
+    /// Wall time of each stage during the injection, `(name, s)`.
+    pub stage_timings: Vec<(String, f64)>,
+    /// Steps of the injection.
+    pub injection_steps: u64,
 }
 
 impl Injection {
@@ -188,6 +192,7 @@ pub fn inject(
     let cracks_before = state.cracks.len();
     // injection: the servo keeps the confinement
     hydro.set_enabled(true);
+    pipe.reset_timings();
     let t0 = state.clock.time_s;
     let half = 0.5 * size.min_element();
     let mut samples = Vec::new();
@@ -246,6 +251,8 @@ pub fn inject(
             break;
         }
     }
+    let stage_timings = pipe.stage_timings();
+    let injection_steps = state.clock.step - confine_steps;
     hydro.request_snapshot();
     run_block(&mut pipe, state, 1)?;
     let domains = hydro.take_snapshot().unwrap_or_default();
@@ -268,6 +275,8 @@ pub fn inject(
         confine_steps,
         r_max_m: r_max,
         update_note,
+        stage_timings,
+        injection_steps,
     })
 }
 
