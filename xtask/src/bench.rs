@@ -62,6 +62,11 @@ pub struct BenchArgs {
     /// at its default interval and report the overhead (writes target/bench/recording.json).
     #[arg(long)]
     pub recording: bool,
+    /// Time the `hydrofrac` case instead: particle-steps/s of its injection, the fluid stage's
+    /// time against the mechanics and domain updates/s, on each of --threads (writes
+    /// target/bench/hydrofrac.json).
+    #[arg(long)]
+    pub hydrofrac: bool,
     /// With --recording: override the case's settling time in s (default: the full case).
     #[arg(long)]
     pub recording_settle_s: Option<f64>,
@@ -215,6 +220,9 @@ fn proc_status_bytes(field: &str) -> Result<u64> {
 pub fn run(args: BenchArgs) -> Result<()> {
     if args.recording {
         return recording_overhead(&args);
+    }
+    if args.hydrofrac {
+        return crate::bench_hydro::run(&args.threads, &workspace_root());
     }
     if let Some(c) = &args.child {
         let steps = args.steps.context("--child needs --steps")?;

@@ -2,6 +2,7 @@
 //! pictures of recorded runs, benchmarks).
 
 mod bench;
+mod bench_hydro;
 mod calibrate;
 
 use clap::{Parser, Subcommand};

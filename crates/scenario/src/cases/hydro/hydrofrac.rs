@@ -231,6 +231,16 @@ pub fn run(
     ));
     // LAMMPS-style breakdown of the injection's wall time by stage
     let total: f64 = inj.stage_timings.iter().map(|t| t.1).sum();
+    m.push(Metric::info(
+        "injection steps",
+        "-",
+        inj.injection_steps as f64,
+    ));
+    m.push(Metric::info(
+        "injection wall time in the stages",
+        "s",
+        total,
+    ));
     for (name, t) in &inj.stage_timings {
         m.push(Metric::info(
             format!("injection wall time share: {name}"),

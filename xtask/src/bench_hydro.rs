@@ -1,0 +1,112 @@
+//! `cargo xtask bench --hydrofrac`: the `hydrofrac` case timed on each thread count, one child
+//! process per row (`cargo xtask run hydrofrac --threads T`). From the case's own LAMMPS-style
+//! stage timings of the injection (the confinement and the tension test for T are not timed):
+//! particle-steps/s of the injection, domain updates/s of the fluid stage, and the fluid stage's
+//! time over the mechanics' (contact + bonds + integration). Target of the issue: the fluid
+//! stage costs no more per step than the mechanics (ratio <= 1).
+
+use anyhow::{ensure, Context, Result};
+use std::path::Path;
+use std::process::{Command, Stdio};
+
+fn metric(summary: &serde_json::Value, name: &str) -> Result<f64> {
+    summary["metrics"]
+        .as_array()
+        .context("summary.json has no metrics")?
+        .iter()
+        .find(|m| m["name"].as_str().is_some_and(|n| n.starts_with(name)))
+        .and_then(|m| m["value"].as_f64())
+        .with_context(|| format!("summary.json has no metric `{name}`"))
+}
+
+/// Runs the rows and prints the table; writes target/bench/hydrofrac.json.
+pub fn run(threads: &[usize], root: &Path) -> Result<()> {
+    let exe = std::env::current_exe().context("locating the xtask executable")?;
+    let dir = root.join("target").join("bench");
+    std::fs::create_dir_all(&dir)?;
+    let mut rows = Vec::new();
+    for &t in threads {
+        let out = dir.join(format!("hydrofrac-{t}"));
+        eprintln!("bench: hydrofrac, {t} thread(s) ...");
+        let status = Command::new(&exe)
+            .args(["run", "hydrofrac", "--threads", &t.to_string(), "--out"])
+            .arg(&out)
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::inherit())
+            .status()
+            .context("starting the child run")?;
+        // exit 1 is a failed metric, still a timed run
+        ensure!(
+            status.code().is_some_and(|c| c <= 1),
+            "the hydrofrac run on {t} thread(s) failed ({status})"
+        );
+        let text = std::fs::read_to_string(out.join("summary.json"))?;
+        let s: serde_json::Value = serde_json::from_str(&text)?;
+        let particles = s["particles"].as_f64().context("particles")?;
+        let steps = metric(&s, "injection steps")?;
+        let wall = metric(&s, "injection wall time in the stages")?;
+        let ratio = metric(&s, "fluid stage time / mechanics")?;
+        let domains = metric(&s, "domain updates per second")?;
+        let fluid_share = metric(&s, "injection wall time share: pore-network")?;
+        rows.push(serde_json::json!({
+            "threads": t,
+            "particles": particles,
+            "injection_steps": steps,
+            "injection_wall_s": wall,
+            "particle_steps_per_s": particles * steps / wall,
+            "domain_updates_per_s_of_fluid_time": domains,
+            "fluid_share_of_step": fluid_share,
+            "fluid_over_mechanics": ratio,
+            "fingerprint": s["fingerprint"],
+        }));
+    }
+    println!(
+        "{:>7} {:>9} {:>8} {:>10} {:>14} {:>16} {:>11} {:>10}",
+        "threads",
+        "particles",
+        "steps",
+        "wall_s",
+        "p-steps/s",
+        "domain upd/s",
+        "fluid share",
+        "fluid/mech"
+    );
+    for r in &rows {
+        println!(
+            "{:>7} {:>9.0} {:>8.0} {:>10.3} {:>14.4e} {:>16.4e} {:>11.3} {:>10.3}",
+            r["threads"],
+            r["particles"].as_f64().unwrap_or(f64::NAN),
+            r["injection_steps"].as_f64().unwrap_or(f64::NAN),
+            r["injection_wall_s"].as_f64().unwrap_or(f64::NAN),
+            r["particle_steps_per_s"].as_f64().unwrap_or(f64::NAN),
+            r["domain_updates_per_s_of_fluid_time"]
+                .as_f64()
+                .unwrap_or(f64::NAN),
+            r["fluid_share_of_step"].as_f64().unwrap_or(f64::NAN),
+            r["fluid_over_mechanics"].as_f64().unwrap_or(f64::NAN),
+        );
+    }
+    let worst = rows
+        .iter()
+        .filter_map(|r| r["fluid_over_mechanics"].as_f64())
+        .fold(0.0, f64::max);
+    println!(
+        "[{}] fluid stage time / mechanics time, worst row: {worst:.3} (target <= 1)",
+        if worst <= 1.0 { "ok" } else { "MISS" }
+    );
+    let prints: Vec<&serde_json::Value> = rows.iter().map(|r| &r["fingerprint"]).collect();
+    let same = prints.windows(2).all(|w| w[0] == w[1]);
+    println!(
+        "[{}] bit-identical hydrofrac result across thread counts",
+        if same { "ok" } else { "MISS" }
+    );
+    let path = dir.join("hydrofrac.json");
+    std::fs::write(
+        &path,
+        serde_json::to_string_pretty(&serde_json::json!({ "case": "hydrofrac", "rows": rows }))?
+            + "\n",
+    )?;
+    println!("wrote {}", path.display());
+    Ok(())
+}
