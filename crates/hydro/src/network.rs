@@ -222,6 +222,15 @@ impl Topology {
         &self.face_he[self.face_start[f] as usize..self.face_start[f + 1] as usize]
     }
 
+    /// The mean of the centres around domain `d` (its centroid for a triangle), m.
+    pub fn domain_centroid(&self, position: &[DVec2], d: u32) -> DVec2 {
+        let hs = self.domain_half_edges(d);
+        hs.iter()
+            .map(|&h| position[self.origin(h) as usize])
+            .sum::<DVec2>()
+            / hs.len() as f64
+    }
+
     /// The half-edge `i -> j` of this topology, if the pair is an edge.
     pub fn find_half_edge(&self, i: u32, j: u32) -> Option<u32> {
         let e = self.edge_key.binary_search(&pair_key(i, j)).ok()? as u32;

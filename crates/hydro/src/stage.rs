@@ -1237,6 +1237,32 @@ impl PoreNetwork {
             .collect()
     }
 
+    /// The flow rate through the vertical line `x = x_m` in +x, m^3/s: the channels joining a
+    /// domain whose centroid is left of the line to one right of it, with the pressures and
+    /// conductances of the last step.
+    pub fn flow_across_x(&self, state: &State, x_m: f64) -> f64 {
+        let t = &self.topo;
+        let xs: Vec<f64> = (0..t.domain_count() as u32)
+            .map(|d| t.domain_centroid(&state.particles.position, d).x)
+            .collect();
+        let mut q = 0.0;
+        for e in 0..self.chan_a.len() {
+            let (a, b) = (self.chan_a[e], self.chan_b[e]);
+            if a == NONE || b == NONE {
+                continue;
+            }
+            let (xa, xb) = (xs[a as usize], xs[b as usize]);
+            let flow =
+                self.conductance[e] * (self.pressure[a as usize] - self.pressure[b as usize]);
+            if xa < x_m && xb >= x_m {
+                q += flow;
+            } else if xb < x_m && xa >= x_m {
+                q -= flow;
+            }
+        }
+        q
+    }
+
     /// Sum of the pressure forces of domain `d` (a closed domain gives zero), N.
     pub fn domain_force_sum(&self, d: u32) -> DVec2 {
         let t = &self.topo;
@@ -1362,10 +1388,7 @@ impl Stage for PoreNetwork {
             if !pr.is_finite() || pr > 1e12 {
                 let c = self
                     .topo
-                    .domain_half_edges(d as u32)
-                    .first()
-                    .map(|&h| state.particles.position[self.topo.origin(h) as usize])
-                    .unwrap_or_default();
+                    .domain_centroid(&state.particles.position, d as u32);
                 return Err(self.unstable(
                     state,
                     &format!("domain {d} (at {:.4e}, {:.4e} m)", c.x, c.y),

@@ -143,6 +143,28 @@ proptest! {
     }
 }
 
+/// Contact, bonds, the pore network with `params` and leapfrog with local damping 0.7.
+fn bonded_pipeline(
+    state: &mut State,
+    params: HydroParams,
+    handle: &HydroHandle,
+    control: TimeStepControl,
+) -> Pipeline {
+    let stages: Vec<Box<dyn Stage>> = vec![
+        Box::new(LinearContact::new(LinearContactParams {
+            skin_m: 1e-4,
+            ..Default::default()
+        })),
+        Box::new(ParallelBonds::new()),
+        Box::new(PoreNetwork::new(params).with_handle(handle.clone())),
+        Box::new(Leapfrog {
+            local_damping: 0.7,
+            ..Leapfrog::default()
+        }),
+    ];
+    Pipeline::build(stages, control, state).unwrap()
+}
+
 /// A bonded hexagonal block with a hole in the middle (the borehole).
 fn holed_block() -> (State, DVec2) {
     let r = 5e-4;
@@ -200,27 +222,15 @@ fn extreme_fluids_stay_finite_bounded_and_conservative() {
                     },
                 });
                 let handle = HydroHandle::default();
-                let stages: Vec<Box<dyn Stage>> = vec![
-                    Box::new(LinearContact::new(LinearContactParams {
-                        skin_m: 1e-4,
-                        ..Default::default()
-                    })),
-                    Box::new(ParallelBonds::new()),
-                    Box::new(PoreNetwork::new(params).with_handle(handle.clone())),
-                    Box::new(Leapfrog {
-                        local_damping: 0.7,
-                        ..Leapfrog::default()
-                    }),
-                ];
-                let mut pipe = Pipeline::build(
-                    stages,
+                let mut pipe = bonded_pipeline(
+                    &mut state,
+                    params,
+                    &handle,
                     TimeStepControl::Auto {
                         safety_factor: 0.5,
                         every_steps: 10,
                     },
-                    &mut state,
-                )
-                .unwrap();
+                );
                 let label = format!("mu {mu:e}, Kf {kf:e}, w0 {w0:e}");
                 pipe.run_steps(&mut state, 1).unwrap();
                 assert!(
@@ -305,19 +315,7 @@ fn staged_borehole_pressure_follows_its_schedule() {
         },
     });
     let handle = HydroHandle::default();
-    let stages: Vec<Box<dyn Stage>> = vec![
-        Box::new(LinearContact::new(LinearContactParams {
-            skin_m: 1e-4,
-            ..Default::default()
-        })),
-        Box::new(ParallelBonds::new()),
-        Box::new(PoreNetwork::new(params).with_handle(handle.clone())),
-        Box::new(Leapfrog {
-            local_damping: 0.7,
-            ..Leapfrog::default()
-        }),
-    ];
-    let mut pipe = Pipeline::build(stages, TimeStepControl::Fixed(1e-8), &mut state).unwrap();
+    let mut pipe = bonded_pipeline(&mut state, params, &handle, TimeStepControl::Fixed(1e-8));
     let mut seen = Vec::new();
     while state.clock.time_s < 6e-5 {
         pipe.run_steps(&mut state, 100).unwrap();

@@ -111,12 +111,7 @@ fn hexagonal_packing_permeability_matches_the_closed_form() {
     let (mut sx, mut sy, mut sxx, mut sxy, mut n) = (0.0, 0.0, 0.0, 0.0, 0.0);
     let mut pts = Vec::new();
     for d in 0..topo.domain_count() as u32 {
-        let hs = topo.domain_half_edges(d);
-        let c = hs
-            .iter()
-            .map(|&h| p[topo.origin(h) as usize])
-            .sum::<DVec2>()
-            / hs.len() as f64;
+        let c = topo.domain_centroid(p, d);
         if c.x > 0.3 * width && c.x < 0.7 * width {
             let pr = net.pressures()[d as usize];
             pts.push((c.x, pr));
@@ -137,14 +132,18 @@ fn hexagonal_packing_permeability_matches_the_closed_form() {
         worst < 1e-7 * p_in,
         "interior field not linear: {worst} Pa off"
     );
-    // flux through the lattice from the channels crossing the mid-line, by mass balance: the
-    // steady flux equals the flow into the right reservoir per unit time; get it from one more
-    // step's boundary flow split
-    let c = w0.powi(3) / (12.0 * mu * 2.0 * r);
+    // the flux through the mid-line, from the channels that cross it
     let k_closed = w0.powi(3) / (24.0 * 3f64.sqrt() * r);
     // flux per unit height from the network: J = c G / sqrt(3) must equal k G / mu
     let height = (rows as f64 - 1.0) * 3f64.sqrt() * r;
-    let flux = right_edge_flux(&net, &state, c);
+    let xs: Vec<f64> = (0..topo.domain_count() as u32)
+        .map(|d| topo.domain_centroid(p, d).x)
+        .collect();
+    let x_mid = 0.5
+        * (xs.iter().copied().fold(f64::INFINITY, f64::min)
+            + xs.iter().copied().fold(f64::NEG_INFINITY, f64::max))
+        + 1e-9;
+    let flux = net.flow_across_x(&state, x_mid);
     let k_net = mu * flux / (height * -slope);
     let rel = (k_net / k_closed - 1.0).abs();
     eprintln!("hex packing: k network {k_net:.6e} m^2, closed form {k_closed:.6e} m^2, rel. error {rel:.2e}");
@@ -152,42 +151,6 @@ fn hexagonal_packing_permeability_matches_the_closed_form() {
         rel < 1e-6,
         "k network {k_net:e} vs closed form {k_closed:e} ({rel:e})"
     );
-}
-
-/// The flow through the channels whose mid-point lies in the middle column band, counted once
-/// per crossing of the line x = x_mid (each crossing channel joins a domain left of it to one
-/// right of it).
-fn right_edge_flux(net: &PoreNetwork, state: &State, c: f64) -> f64 {
-    let topo = net.topology();
-    let p = &state.particles.position;
-    let centroid = |d: u32| -> DVec2 {
-        let hs = topo.domain_half_edges(d);
-        hs.iter()
-            .map(|&h| p[topo.origin(h) as usize])
-            .sum::<DVec2>()
-            / hs.len() as f64
-    };
-    let xs: Vec<f64> = (0..topo.domain_count() as u32)
-        .map(|d| centroid(d).x)
-        .collect();
-    let x_mid = 0.5
-        * (xs.iter().copied().fold(f64::INFINITY, f64::min)
-            + xs.iter().copied().fold(f64::NEG_INFINITY, f64::max))
-        + 1e-9;
-    let mut q = 0.0;
-    for e in 0..topo.edge_count() as u32 {
-        let (fa, fb) = (topo.role_of(2 * e), topo.role_of(2 * e + 1));
-        if let (hfdem_hydro::FaceRole::Domain(a), hfdem_hydro::FaceRole::Domain(b)) = (fa, fb) {
-            let (xa, xb) = (xs[a as usize], xs[b as usize]);
-            let (pa, pb) = (net.pressures()[a as usize], net.pressures()[b as usize]);
-            if xa < x_mid && xb >= x_mid {
-                q += c * (pa - pb);
-            } else if xb < x_mid && xa >= x_mid {
-                q += c * (pb - pa);
-            }
-        }
-    }
-    q
 }
 
 #[test]
@@ -198,13 +161,7 @@ fn lattice_domains_are_triangles_joined_across_their_edges() {
     net.initialise(&state);
     let topo = net.topology();
     let p = &state.particles.position;
-    let centroid = |d: u32| -> DVec2 {
-        let hs = topo.domain_half_edges(d);
-        hs.iter()
-            .map(|&h| p[topo.origin(h) as usize])
-            .sum::<DVec2>()
-            / hs.len() as f64
-    };
+    let centroid = |d: u32| topo.domain_centroid(p, d);
     for d in 0..topo.domain_count() as u32 {
         assert_eq!(topo.domain_half_edges(d).len(), 3);
     }

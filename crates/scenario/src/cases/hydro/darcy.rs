@@ -14,7 +14,7 @@ use crate::report::{CaseOutcome, CurveStyle, Figure, Metric};
 use hfdem_bonds::{install_bonds, specimen::HexBlock, InstallOptions};
 use hfdem_core::{fingerprint, DVec2, Stage, State, BOND_THICKNESS_M};
 use hfdem_hydro::{
-    Boundaries, Boundary, FaceRole, FluidParams, FluidUpdate, HydroHandle, HydroParams,
+    Boundaries, Boundary, FluidParams, FluidUpdate, HydroHandle, HydroParams,
     HydroReadout, PoreNetwork,
 };
 
@@ -63,12 +63,8 @@ pub fn steady_flow(
 /// Domain centroids (mean of the polygon's centres).
 fn centroids(net: &PoreNetwork, state: &State) -> Vec<DVec2> {
     let t = net.topology();
-    let p = &state.particles.position;
     (0..t.domain_count() as u32)
-        .map(|d| {
-            let hs = t.domain_half_edges(d);
-            hs.iter().map(|&h| p[t.origin(h) as usize]).sum::<DVec2>() / hs.len() as f64
-        })
+        .map(|d| t.domain_centroid(&state.particles.position, d))
         .collect()
 }
 
@@ -100,25 +96,7 @@ fn hex_permeability(
         .map(|q| (q.1 - (a + b * q.0)).abs())
         .fold(0.0, f64::max);
     // flux through the mid-line from the channels that cross it
-    let t = net.topology();
-    let x_mid = 0.5 * (xmin + xmax) + 1e-9 * w;
-    let r = state.particles.radius[0];
-    let c = fluid.initial_aperture_m.powi(3) * BOND_THICKNESS_M
-        / (12.0 * fluid.viscosity_pa_s * 2.0 * r);
-    let mut q = 0.0;
-    for e in 0..t.edge_count() as u32 {
-        if let (FaceRole::Domain(da), FaceRole::Domain(db)) =
-            (t.role_of(2 * e), t.role_of(2 * e + 1))
-        {
-            let (xa, xb) = (cs[da as usize].x, cs[db as usize].x);
-            let (pa, pb) = (p[da as usize], p[db as usize]);
-            if xa < x_mid && xb >= x_mid {
-                q += c * (pa - pb);
-            } else if xb < x_mid && xa >= x_mid {
-                q += c * (pb - pa);
-            }
-        }
-    }
+    let q = net.flow_across_x(state, 0.5 * (xmin + xmax) + 1e-9 * w);
     (
         fluid.viscosity_pa_s * q / (height * BOND_THICKNESS_M * -b),
         worst,
