@@ -27,6 +27,8 @@ struct Point {
     stop: String,
     mass_error: f64,
     implicit_steps: u64,
+    dt_s: f64,
+    dt_bound: String,
 }
 
 /// Runs `cases` (a prepared `Hydrofrac` each) in parallel; the specimen files exist already.
@@ -58,6 +60,8 @@ fn run_points(
                 stop: inj.stop_reason.clone(),
                 mass_error: inj.readout.mass_balance_error(),
                 implicit_steps: i + m,
+                dt_s: inj.state.clock.dt_s,
+                dt_bound: inj.state.clock.dt_bound.clone(),
             })
         })
         .collect();
@@ -96,6 +100,11 @@ fn outcome(points: &[Point]) -> CaseOutcome {
         sim_time_s: points.iter().map(|p| p.sim_time_s).sum(),
         particles: points.iter().map(|p| p.particles).max().unwrap_or(0),
         fingerprint: format!("{:016x}", h.finish()),
+        dt_s: points.last().map_or(0.0, |p| p.dt_s),
+        dt_bound: points
+            .last()
+            .map(|p| p.dt_bound.clone())
+            .unwrap_or_default(),
         ..Default::default()
     }
 }
