@@ -207,3 +207,84 @@ fn sigint_stops_the_run_and_leaves_a_readable_recording() {
     assert_eq!(rec.frames.len(), rec.topics["/scene"].count);
     assert!(rec.frames.iter().all(|f| f.x_m.len() == 2000));
 }
+
+/// `calibrate` on a small specimen: a reachable target (E and sigma_t) converges within 5 %
+/// and writes a rock file the ucs case reads back to the same E; an out-of-reach UCS / sigma_t
+/// is reported as such with exit code 1.
+#[test]
+fn calibrate_reaches_a_reachable_target_and_names_an_unreachable_one() {
+    let d = tmp("calibrate");
+    let sets = [
+        "setup.specimen.seeds=[3]".to_string(),
+        "setup.specimen.genesis.width_m=0.012".into(),
+        "setup.specimen.genesis.height_m=0.024".into(),
+        "setup.specimen.genesis.radii.min_radius_m=0.6e-3".into(),
+        format!("setup.specimen.file=\"{}/ucs-{{seed}}.json\"", d.display()),
+    ];
+    let rock = d.join("rock.ron");
+    let mut args = vec![
+        "calibrate".to_string(),
+        "--target".into(),
+        "E=10e9,sigma_t=5e6".into(),
+        "--out".into(),
+        rock.display().to_string(),
+    ];
+    for s in &sets {
+        args.push("--set".into());
+        args.push(s.clone());
+    }
+    let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+    let (code, out, err) = xtask(&refs);
+    assert_eq!(code, 0, "stdout:\n{out}\nstderr:\n{err}");
+    assert!(out.contains("all targets within 5 %"), "{out}");
+    let text = std::fs::read_to_string(&rock).unwrap();
+    assert!(text.contains("all targets within the tolerance"), "{text}");
+    // the ucs case with that rock measures E within 5 % of the target
+    let ron_path = rock.display().to_string();
+    let mut run = vec![
+        "run".to_string(),
+        "ucs".into(),
+        "--out".into(),
+        d.join("ucs-run").display().to_string(),
+        "--set".into(),
+        format!("setup.rock_file=\"{ron_path}\""),
+        "--set".into(),
+        "setup.with_tension=false".into(),
+    ];
+    for s in &sets {
+        run.push("--set".into());
+        run.push(s.clone());
+    }
+    let refs: Vec<&str> = run.iter().map(String::as_str).collect();
+    let (_, _, err) = xtask(&refs);
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("ucs-run/summary.json")).unwrap())
+            .unwrap_or_else(|e| panic!("{e}\n{err}"));
+    let e = summary["metrics"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|m| m["name"].as_str().unwrap().starts_with("E (mean"))
+        .and_then(|m| m["value"].as_f64())
+        .expect("an E metric");
+    assert!(
+        (e / 10.0 - 1.0).abs() <= 0.05,
+        "E = {e} GPa from the calibrated rock"
+    );
+    // UCS / sigma_t = 20 is beyond a 2D parallel-bond model
+    let mut args = vec![
+        "calibrate".to_string(),
+        "--target".into(),
+        "sigma_t=5e6,ucs=100e6".into(),
+        "--out".into(),
+        d.join("rock-20.ron").display().to_string(),
+    ];
+    for s in &sets {
+        args.push("--set".into());
+        args.push(s.clone());
+    }
+    let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+    let (code, out, _) = xtask(&refs);
+    assert_eq!(code, 1, "{out}");
+    assert!(out.contains("cannot be reached"), "{out}");
+}
