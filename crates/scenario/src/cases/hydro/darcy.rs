@@ -14,8 +14,8 @@ use crate::report::{CaseOutcome, CurveStyle, Figure, Metric};
 use hfdem_bonds::{install_bonds, specimen::HexBlock, InstallOptions};
 use hfdem_core::{fingerprint, DVec2, Stage, State, BOND_THICKNESS_M};
 use hfdem_hydro::{
-    Boundaries, Boundary, FluidParams, FluidUpdate, HydroHandle, HydroParams,
-    HydroReadout, PoreNetwork,
+    Boundaries, Boundary, FluidParams, FluidUpdate, HydroHandle, HydroParams, HydroReadout,
+    PoreNetwork,
 };
 
 /// A steady state of the network on a still skeleton: backward-Euler steps with a step far
