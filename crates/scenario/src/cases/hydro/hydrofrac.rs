@@ -211,6 +211,16 @@ pub fn run(
         0.0,
         1e-9,
     ));
+    let r = &inj.readout;
+    let abs_err = r.initial_stored_m3 + r.injected_m3 + r.inflow_m3
+        - r.outflow_m3
+        - r.released_m3
+        - r.stored_m3;
+    m.push(Metric::info(
+        "fluid mass balance error over the injected volume alone",
+        "-",
+        abs_err / r.injected_m3.abs().max(1e-300),
+    ));
     let [e, i, x] = inj.readout.steps_by_update;
     m.push(Metric::info("fluid steps explicit", "-", e as f64));
     m.push(Metric::info("fluid steps implicit", "-", i as f64));
