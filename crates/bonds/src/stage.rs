@@ -6,9 +6,11 @@
 //! flags) and appends to the crack log (`state.cracks`); accumulates particle forces and torques
 //! and the ledger's `bond_broken_j`.
 //!
-//! Parallel and deterministic, as the contact stage: bonds are evaluated in fixed chunks of
-//! [`CHUNK`] into per-bond slots, then each particle sums its bonds in increasing bond order;
-//! breaks are collected per chunk and applied in bond order. The bits never depend on the number
+//! Parallel and deterministic, as the contact stage: the bonds are evaluated into per-bond slots
+//! in tasks of [`CHUNK`] particles (the bonds whose first particle is in the task), then each
+//! particle sums its bonds in increasing bond order (in its own task while the slots are in the
+//! cache, when all its bonds are there; in a second pass otherwise); breaks are collected per
+//! task and applied in bond order. The bits never depend on the number
 //! of threads. Within a chunk the bonds go [`LANES`] at a time through
 //! [`crate::law::parallel_bond_lanes`] (the bond constants and loads read in place, the two
 //! bodies gathered), in an AVX2 or AVX-512 build chosen at run time; no fused multiply-add, so
@@ -22,9 +24,9 @@ use hfdem_core::{Access, BondList, Crack, DVec2, DtBound, Field, Phase, Stage, S
 use hfdem_particles::neighbors::PairAdjacency;
 use rayon::prelude::*;
 
-/// Bonds (and particles, in the gather) per parallel task; fixed so that results never depend on
-/// the thread count.
-pub const CHUNK: usize = 4096;
+/// Particles per parallel task (the task evaluates the bonds whose first particle is among them,
+/// then gathers them); fixed so that results never depend on the thread count.
+pub const CHUNK: usize = 2048;
 
 /// The parallel-bond stage (Potyondy & Cundall 2004 in 2D; see [`crate::law`] for the
 /// equations). Phase `Force`; list it next to `LinearContact`, which keeps acting on bonded pairs
@@ -158,6 +160,12 @@ pub fn released_energy_j(p: &BondProps, before: &BondLoad, after: &BondLoad) -> 
         + before.moment_n_m * after.moment_n_m / (2.0 * kn * inertia)
 }
 
+/// How many bonds ahead the bond kernel prefetches its bond arrays (0: no prefetch).
+const PREFETCH_BONDS: usize = 8 * LANES;
+
+/// Whether the bond kernel prefetches the second particles of its bonds.
+const PREFETCH_BODIES: bool = true;
+
 /// The mutable per-bond slots of one chunk.
 struct Slots<'a> {
     base: usize,
@@ -206,25 +214,28 @@ impl BondView<'_> {
                 return unsafe { self.run_avx2(s) };
             }
         }
-        self.run_generic(s)
+        self.run_generic::<false>(s)
     }
 
     /// The same code compiled for AVX2. No FMA: the bits of the portable build.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     unsafe fn run_avx2(&self, s: &mut Slots<'_>) -> Vec<Failure> {
-        self.run_generic(s)
+        self.run_generic::<false>(s)
     }
 
-    /// The same code compiled for AVX-512F, again without FMA.
+    /// The same code compiled for AVX-512F, again without FMA; the bodies of a full block are
+    /// gathered with AVX-512 gathers (the same values, so the same bits).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f")]
     unsafe fn run_avx512(&self, s: &mut Slots<'_>) -> Vec<Failure> {
-        self.run_generic(s)
+        self.run_generic::<true>(s)
     }
 
+    /// `GATHER`: fill the bodies of a full block with AVX-512 gathers (only in
+    /// [`BondView::run_avx512`]).
     #[inline(always)]
-    fn run_generic(&self, s: &mut Slots<'_>) -> Vec<Failure> {
+    fn run_generic<const GATHER: bool>(&self, s: &mut Slots<'_>) -> Vec<Failure> {
         let mut failed = Vec::new();
         let len = s.normal.len();
         let np = self.pos.len();
@@ -269,17 +280,68 @@ impl BondView<'_> {
         while q0 < len {
             let cnt = LANES.min(len - q0);
             let block = q0..q0 + cnt;
+            // Prefetch the bond arrays a few blocks ahead: the kernel streams through some
+            // fifteen of them, more than the hardware prefetcher follows.
+            if PREFETCH_BONDS > 0 {
+                let ahead = q0 + PREFETCH_BONDS;
+                for c in [ahead, ahead + LANES / 2] {
+                    prefetch(bi, c);
+                    prefetch(bj, c);
+                    prefetch(brad, c);
+                    prefetch(bkn, c);
+                    prefetch(bks, c);
+                    prefetch(bsc, c);
+                    prefetch(btc, c);
+                    prefetch(bbeta, c);
+                    prefetch(s.normal, c);
+                    prefetch(s.shear, c);
+                    prefetch(s.moment, c);
+                    prefetch(s.sigma, c);
+                    prefetch(s.tau, c);
+                    prefetch(s.force, c);
+                    prefetch(s.force, c + LANES / 4);
+                    prefetch(s.torque, c);
+                    prefetch(s.torque, c + LANES / 4);
+                }
+                prefetch(intact, ahead);
+            }
+            // Prefetch the second particles of the bonds four blocks ahead (the leading edge of
+            // the sweep: the first particles and most second ones are already in the cache).
+            if PREFETCH_BODIES {
+                let ahead = q0 + 4 * LANES;
+                if ahead < len {
+                    for &j in &bj[ahead..(ahead + LANES).min(len)] {
+                        let j = j as usize;
+                        prefetch(pos, j);
+                        prefetch(vel, j);
+                        prefetch(spin, j);
+                        prefetch(rad, j);
+                    }
+                }
+            }
             if !intact[block.clone()].iter().any(|&b| b) {
                 q0 += cnt;
                 continue;
             }
             // Every bond of the block is evaluated (a broken one is discarded below); a short
             // block repeats its last bond in the spare lanes (results unused).
-            for l in 0..LANES {
-                let q = q0 + l.min(cnt - 1);
-                let (i, j) = (bi[q] as usize, bj[q] as usize);
-                assert!(i < np && j < np, "bond ({i}, {j}) out of range");
-                lanes.set(l, &body(i), &body(j));
+            #[cfg(target_arch = "x86_64")]
+            let gathered = GATHER && cnt == LANES && np < (1 << 30) && {
+                let (i, j) = (full_u32(bi, q0), full_u32(bj, q0));
+                // SAFETY: only instantiated with GATHER in the AVX-512F build (CPU checked);
+                // the function checks every index against the particle count.
+                unsafe { gather_bodies_avx512(&mut lanes, i, j, pos, vel, spin, rad) };
+                true
+            };
+            #[cfg(not(target_arch = "x86_64"))]
+            let gathered = false;
+            if !gathered {
+                for l in 0..LANES {
+                    let q = q0 + l.min(cnt - 1);
+                    let (i, j) = (bi[q] as usize, bj[q] as usize);
+                    assert!(i < np && j < np, "bond ({i}, {j}) out of range");
+                    lanes.set(l, &body(i), &body(j));
+                }
             }
             {
                 if cnt == LANES {
@@ -322,6 +384,24 @@ impl BondView<'_> {
                     parallel_bond_lanes(&lanes, &p, &ld, self.dt, &mut out);
                 }
             }
+            // The common case, a full block of intact bonds none of which fails: plain copies.
+            if cnt == LANES
+                && intact[block.clone()].iter().all(|&b| b)
+                && out.fail.iter().all(|&f| f == 0)
+            {
+                *full_mut(s.normal, q0) = out.fn_n;
+                *full_mut(s.shear, q0) = out.fs_n;
+                *full_mut(s.moment, q0) = out.m_nm;
+                *full_mut(s.sigma, q0) = out.sigma;
+                *full_mut(s.tau, q0) = out.tau;
+                let (force, torque) = (full_mut(s.force, q0), full_mut(s.torque, q0));
+                for l in 0..LANES {
+                    force[l] = DVec2::new(out.fx[l], out.fy[l]);
+                    torque[l] = [out.ta[l], out.tb[l]];
+                }
+                q0 += cnt;
+                continue;
+            }
             // failures first (they need the loads before the step, still in the slots)
             for l in 0..cnt {
                 let q = q0 + l;
@@ -358,6 +438,90 @@ impl BondView<'_> {
             q0 += cnt;
         }
         failed
+    }
+}
+
+/// The block of [`LANES`] values of `v` from `q0`, mutable; `v` must hold them all.
+#[inline(always)]
+fn full_mut<T>(v: &mut [T], q0: usize) -> &mut [T; LANES] {
+    (&mut v[q0..q0 + LANES]).try_into().expect("full block")
+}
+
+/// The block of [`LANES`] indices of `v` from `q0`; `v` must hold them all.
+#[inline(always)]
+fn full_u32(v: &[u32], q0: usize) -> &[u32; LANES] {
+    v[q0..q0 + LANES].try_into().expect("full block")
+}
+
+/// Fills `lanes` with the bodies `i[l]` (side `a`) and `j[l]` (side `b`) by AVX-512 gathers:
+/// the values [`BodyLanes::set`] copies, so the same bits. Panics when an index is not below
+/// the particle count; the caller ensures `pos.len() < 2^30` (doubled indices fit an `i32`).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[inline]
+unsafe fn gather_bodies_avx512(
+    lanes: &mut BodyLanes,
+    i: &[u32; LANES],
+    j: &[u32; LANES],
+    pos: &[DVec2],
+    vel: &[DVec2],
+    spin: &[f64],
+    rad: &[f64],
+) {
+    use std::arch::x86_64::*;
+    let np = pos.len();
+    assert!(vel.len() == np && spin.len() == np && rad.len() == np && np < (1 << 30));
+    const _: () = assert!(LANES == 16);
+    // SAFETY (whole body): AVX-512F is enabled; every gathered index is checked below to be
+    // below `np`, the length of all four arrays (`2 q + 1 < 2 np` for the DVec2 arrays).
+    unsafe {
+        let lim = _mm512_set1_epi32(np as i32);
+        let vi = _mm512_loadu_si512(i.as_ptr() as *const _);
+        let vj = _mm512_loadu_si512(j.as_ptr() as *const _);
+        let bad = _mm512_cmpge_epu32_mask(vi, lim) | _mm512_cmpge_epu32_mask(vj, lim);
+        assert!(bad == 0, "a bond's particle index is out of range");
+        let (px, vx) = (pos.as_ptr() as *const f64, vel.as_ptr() as *const f64);
+        let (w, r) = (spin.as_ptr(), rad.as_ptr());
+        for h in 0..2 {
+            let (ii, jj) = if h == 0 {
+                (_mm512_castsi512_si256(vi), _mm512_castsi512_si256(vj))
+            } else {
+                (
+                    _mm512_extracti64x4_epi64::<1>(vi),
+                    _mm512_extracti64x4_epi64::<1>(vj),
+                )
+            };
+            let (i2, j2) = (_mm256_slli_epi32::<1>(ii), _mm256_slli_epi32::<1>(jj));
+            let o = 8 * h;
+            let st =
+                |dst: &mut [f64; LANES], v: __m512d| _mm512_storeu_pd(dst.as_mut_ptr().add(o), v);
+            st(&mut lanes.ax, _mm512_i32gather_pd::<8>(i2, px));
+            st(&mut lanes.ay, _mm512_i32gather_pd::<8>(i2, px.add(1)));
+            st(&mut lanes.avx, _mm512_i32gather_pd::<8>(i2, vx));
+            st(&mut lanes.avy, _mm512_i32gather_pd::<8>(i2, vx.add(1)));
+            st(&mut lanes.aw, _mm512_i32gather_pd::<8>(ii, w));
+            st(&mut lanes.ar, _mm512_i32gather_pd::<8>(ii, r));
+            st(&mut lanes.bx, _mm512_i32gather_pd::<8>(j2, px));
+            st(&mut lanes.by, _mm512_i32gather_pd::<8>(j2, px.add(1)));
+            st(&mut lanes.bvx, _mm512_i32gather_pd::<8>(j2, vx));
+            st(&mut lanes.bvy, _mm512_i32gather_pd::<8>(j2, vx.add(1)));
+            st(&mut lanes.bw, _mm512_i32gather_pd::<8>(jj, w));
+            st(&mut lanes.br, _mm512_i32gather_pd::<8>(jj, r));
+        }
+    }
+}
+
+/// Software prefetch of the cache line holding `v[i]` (a hint: no effect on results).
+#[inline(always)]
+fn prefetch<T>(v: &[T], i: usize) {
+    #[cfg(target_arch = "x86_64")]
+    if i < v.len() {
+        // SAFETY: the pointer is in bounds; prefetching has no architectural effect.
+        unsafe {
+            std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(
+                v.as_ptr().add(i) as *const i8
+            )
+        }
     }
 }
 
@@ -502,9 +666,16 @@ impl Stage for ParallelBonds {
             &b.moment_contribution,
             &b.intact,
         );
-        // 1. Every intact bond in parallel, into its own slots; the failures of each chunk.
-        let m = bi.len();
-        let mut tasks = Vec::with_capacity(m.div_ceil(CHUNK));
+        // 1. Per block of CHUNK particles, in parallel: the intact bonds whose first particle is
+        // in the block, into their own slots (with the failures of the block), then the gather
+        // of the block's particles whose bonds all belong to it (the slots are still in the
+        // core's cache). Each particle sums its bonds in increasing bond order: first those where
+        // it is `j` (their `i` is smaller, so they come earlier in the sorted list), then those
+        // where it is `i`. Newton's third law holds exactly: `i` subtracts the value `j` adds.
+        let n = p.len();
+        let (pair_start, as_j_start, as_j) =
+            (&self.adj.pair_start, &self.adj.as_j_start, &self.adj.as_j);
+        let mut tasks = Vec::with_capacity(n.div_ceil(CHUNK));
         {
             let (mut no, mut sh, mut mo, mut fo, mut to, mut si, mut ta) = (
                 &mut b.normal_force_n[..],
@@ -515,9 +686,12 @@ impl Stage for ParallelBonds {
                 &mut b.sigma_max_pa[..],
                 &mut b.tau_max_pa[..],
             );
-            let mut base = 0;
-            while base < m {
-                let len = CHUNK.min(m - base);
+            let (mut fc, mut tc) = (&mut p.force[..], &mut p.torque[..]);
+            let mut a0 = 0;
+            while a0 < n {
+                let a1 = (a0 + CHUNK).min(n);
+                let base = pair_start[a0] as usize;
+                let len = pair_start[a1] as usize - base;
                 let (no0, no1) = std::mem::take(&mut no).split_at_mut(len);
                 let (sh0, sh1) = std::mem::take(&mut sh).split_at_mut(len);
                 let (mo0, mo1) = std::mem::take(&mut mo).split_at_mut(len);
@@ -526,17 +700,25 @@ impl Stage for ParallelBonds {
                 let (si0, si1) = std::mem::take(&mut si).split_at_mut(len);
                 let (ta0, ta1) = std::mem::take(&mut ta).split_at_mut(len);
                 (no, sh, mo, fo, to, si, ta) = (no1, sh1, mo1, fo1, to1, si1, ta1);
-                tasks.push(Slots {
-                    base,
-                    normal: no0,
-                    shear: sh0,
-                    moment: mo0,
-                    force: fo0,
-                    torque: to0,
-                    sigma: si0,
-                    tau: ta0,
-                });
-                base += len;
+                let (fc0, fc1) = std::mem::take(&mut fc).split_at_mut(a1 - a0);
+                let (tc0, tc1) = std::mem::take(&mut tc).split_at_mut(a1 - a0);
+                (fc, tc) = (fc1, tc1);
+                tasks.push((
+                    a0,
+                    Slots {
+                        base,
+                        normal: no0,
+                        shear: sh0,
+                        moment: mo0,
+                        force: fo0,
+                        torque: to0,
+                        sigma: si0,
+                        tau: ta0,
+                    },
+                    fc0,
+                    tc0,
+                ));
+                a0 = a1;
             }
         }
         let view = BondView {
@@ -557,30 +739,56 @@ impl Stage for ParallelBonds {
         };
         let failures: Vec<Vec<Failure>> = tasks
             .into_par_iter()
-            .map(|mut s| view.run(&mut s))
+            .map(|(a0, mut s, fc, tc)| {
+                let failed = view.run(&mut s);
+                let k0 = s.base;
+                let (fo, to) = (&*s.force, &*s.torque);
+                for q in 0..fc.len() {
+                    let a = a0 + q;
+                    let js = &as_j[as_j_start[a] as usize..as_j_start[a + 1] as usize];
+                    if js.first().is_some_and(|&k| (k as usize) < k0) {
+                        continue;
+                    }
+                    let (i0, i1) = (pair_start[a] as usize - k0, pair_start[a + 1] as usize - k0);
+                    if js.is_empty() && i0 == i1 {
+                        continue;
+                    }
+                    let mut sf = DVec2::ZERO;
+                    let mut st = 0.0;
+                    for &k in js {
+                        let k = k as usize - k0;
+                        sf += fo[k];
+                        st += to[k][1];
+                    }
+                    for (fk, tk) in fo[i0..i1].iter().zip(&to[i0..i1]) {
+                        sf -= *fk;
+                        st += tk[0];
+                    }
+                    fc[q] += sf;
+                    tc[q] += st;
+                }
+                failed
+            })
             .collect();
-        // 2. Each particle sums its bonds in increasing bond order: first those where it is `j`
-        // (their `i` is smaller, so they come earlier in the sorted list), then those where it is
-        // `i`. Newton's third law holds exactly: `i` subtracts the value `j` adds.
+        // 2. The particles with a bond to an earlier block, once every slot is written.
         let (fo, to) = (&b.force_on_j_n, &b.torque_n_m);
-        let (pair_start, as_j_start, as_j) =
-            (&self.adj.pair_start, &self.adj.as_j_start, &self.adj.as_j);
         p.force
             .par_chunks_mut(CHUNK)
             .zip(p.torque.par_chunks_mut(CHUNK))
             .enumerate()
             .for_each(|(chunk, (f, t))| {
                 let a0 = chunk * CHUNK;
+                let k0 = pair_start[a0] as usize;
                 for q in 0..f.len() {
                     let a = a0 + q;
-                    let (j0, j1) = (as_j_start[a] as usize, as_j_start[a + 1] as usize);
-                    let (i0, i1) = (pair_start[a] as usize, pair_start[a + 1] as usize);
-                    if j0 == j1 && i0 == i1 {
+                    let js = &as_j[as_j_start[a] as usize..as_j_start[a + 1] as usize];
+                    if !js.first().is_some_and(|&k| (k as usize) < k0) {
                         continue;
                     }
+                    let (i0, i1) = (pair_start[a] as usize, pair_start[a + 1] as usize);
                     let mut sf = DVec2::ZERO;
                     let mut st = 0.0;
-                    for &k in &as_j[j0..j1] {
+                    for &k in js {
                         sf += fo[k as usize];
                         st += to[k as usize][1];
                     }
