@@ -506,6 +506,12 @@ fn prefetch<T>(v: &[T], i: usize) {
     }
 }
 
+/// A slice of [`LANES`] values as an array.
+#[inline(always)]
+fn as_lanes<T>(v: &mut [T]) -> &mut [T; LANES] {
+    v.try_into().expect("a full block")
+}
+
 /// The particle arrays the pair kernel reads, as slices of one length.
 struct BodyView<'a> {
     pos: &'a [DVec2],
@@ -642,6 +648,27 @@ impl PairChunk<'_> {
                 }
             }
             linear_pair_lanes(&mut lanes, self.dt, &mut out);
+            if len == LANES {
+                // A full block: fixed-length slices, so that the stores are unrolled and checked
+                // once per block.
+                let r = start..start + LANES;
+                let (sh, fo, to, ov) = (
+                    as_lanes(&mut sh[r.clone()]),
+                    as_lanes(&mut fo[r.clone()]),
+                    as_lanes(&mut to[r.clone()]),
+                    as_lanes(&mut ov[r]),
+                );
+                for l in 0..LANES {
+                    sh[l] = DVec2::new(lanes.shx[l], lanes.shy[l]);
+                    fo[l] = DVec2::new(out.fx[l], out.fy[l]);
+                    to[l] = [out.ta[l], out.tb[l]];
+                    ov[l] = out.overlap[l];
+                    damp += out.damping_j[l];
+                    fric += out.friction_j[l];
+                }
+                start += len;
+                continue;
+            }
             for l in 0..len {
                 let q = start + l;
                 sh[q] = DVec2::new(lanes.shx[l], lanes.shy[l]);
