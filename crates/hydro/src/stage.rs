@@ -216,6 +216,8 @@ pub struct PoreNetwork {
     borehole_lost: bool,
     // ledger
     injected: f64,
+    /// Kahan compensations of the borehole store and of `injected`.
+    source_comp: [f64; 2],
     outflow: f64,
     inflow: f64,
     released: f64,
@@ -315,6 +317,7 @@ impl PoreNetwork {
             borehole: NONE,
             borehole_lost: false,
             injected: 0.0,
+            source_comp: [0.0; 2],
             outflow: 0.0,
             inflow: 0.0,
             released: 0.0,
@@ -793,6 +796,7 @@ impl PoreNetwork {
         }
         self.stored = stored;
         self.injected_store = injected;
+        self.source_comp[0] = 0.0;
         let kf = self.params.fluid.bulk_modulus_pa;
         self.pressure = self
             .stored
@@ -858,13 +862,17 @@ impl PoreNetwork {
             }
         }
         if q_in != 0.0 {
+            // the same small volume added to a large store every step rounds the same way
+            // every time: compensated (Kahan) additions keep the ledger exact to rounding
+            let dv = q_in * dt;
             if self.borehole != NONE {
-                self.stored[self.borehole as usize] += q_in * dt;
-                self.injected_store[self.borehole as usize] += q_in * dt;
+                let b = self.borehole as usize;
+                kahan_add(&mut self.stored[b], &mut self.source_comp[0], dv);
+                self.injected_store[b] += dv;
             } else {
-                self.released += q_in * dt;
+                self.released += dv;
             }
-            self.injected += q_in * dt;
+            kahan_add(&mut self.injected, &mut self.source_comp[1], dv);
         }
         for (i, &s) in self.injected_store.iter_mut().zip(&self.stored) {
             *i = i.clamp(0.0, s.max(0.0));
@@ -1276,6 +1284,15 @@ impl PoreNetwork {
         }
         sum
     }
+}
+
+/// `sum += x` with Kahan compensation `comp`.
+#[inline]
+fn kahan_add(sum: &mut f64, comp: &mut f64, x: f64) {
+    let y = x - *comp;
+    let t = *sum + y;
+    *comp = (t - *sum) - y;
+    *sum = t;
 }
 
 /// Pressure of a domain holding `stored` (fluid volume at zero pressure) in volume `volume`:
