@@ -213,7 +213,6 @@ pub struct PoreNetwork {
     volume: Vec<f64>,
     pressure: Vec<f64>,
     borehole: u32,
-    borehole_lost: bool,
     // ledger
     injected: f64,
     /// Kahan compensations of the borehole store and of `injected`.
@@ -315,7 +314,6 @@ impl PoreNetwork {
             volume: Vec::new(),
             pressure: Vec::new(),
             borehole: NONE,
-            borehole_lost: false,
             injected: 0.0,
             source_comp: [0.0; 2],
             outflow: 0.0,
@@ -777,7 +775,6 @@ impl PoreNetwork {
         // the borehole: the largest new domain of its group
         if self.borehole != NONE && opened[self.borehole as usize] {
             self.borehole = NONE;
-            self.borehole_lost = true;
         }
         if self.borehole != NONE {
             let r = find(&mut parent, self.borehole);
@@ -790,9 +787,6 @@ impl PoreNetwork {
                 }
             }
             self.borehole = best;
-            if best == NONE {
-                self.borehole_lost = true;
-            }
         }
         self.stored = stored;
         self.injected_store = injected;
@@ -999,7 +993,7 @@ impl PoreNetwork {
             // as many passes as it takes (bounded by the domain count)
             let mut converged = false;
             for _pass in 0..nd + 2 {
-                iterations += self.solve_implicit(state, dt, q_in, dir_d)?;
+                iterations += self.solve_implicit(state, dt, q_in)?;
                 // active set: saturated domains below zero pressure empty out; unsaturated ones
                 // that would overfill become saturated
                 let mut changed = false;
@@ -1093,13 +1087,7 @@ impl PoreNetwork {
     }
 
     /// One backward-Euler solve over the implicit, saturated domains; the others are known.
-    fn solve_implicit(
-        &mut self,
-        state: &State,
-        dt: f64,
-        q_in: f64,
-        dir_d: u32,
-    ) -> Result<u32, StageError> {
+    fn solve_implicit(&mut self, state: &State, dt: f64, q_in: f64) -> Result<u32, StageError> {
         let kf = self.params.fluid.bulk_modulus_pa;
         let nd = self.stored.len();
         self.unknown.clear();
@@ -1170,7 +1158,6 @@ impl PoreNetwork {
                 (false, false) => {}
             }
         }
-        let _ = dir_d;
         let max_iter = 20 * n as usize + 200;
         match sys.solve(&mut self.x, CG_TOL, 1.0, max_iter) {
             Ok(it) => {

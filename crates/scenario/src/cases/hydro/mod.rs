@@ -69,8 +69,6 @@ pub struct Injection {
     pub confine_steps: u64,
     /// Largest disk radius, m.
     pub r_max_m: f64,
-    /// Which update the fluid used, as a phrase.
-    pub update_note: String,
     /// Wall time of each stage during the injection, `(name, s)`.
     pub stage_timings: Vec<(String, f64)>,
     /// Steps of the injection.
@@ -257,10 +255,6 @@ pub fn inject(
     run_block(&mut pipe, state, 1)?;
     let domains = hydro.take_snapshot().unwrap_or_default();
     let readout = hydro.get();
-    let [e, i, m] = readout.steps_by_update;
-    let update_note = format!(
-        "fluid update: explicit in {e} steps, implicit in {i}, mixed (stiff domains implicit) in {m}"
-    );
     Ok(Injection {
         samples,
         peak,
@@ -274,7 +268,6 @@ pub fn inject(
         readout,
         confine_steps,
         r_max_m: r_max,
-        update_note,
         stage_timings,
         injection_steps,
     })
