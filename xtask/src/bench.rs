@@ -193,10 +193,16 @@ const TILE_FILE: &str = "bonded_tile.json";
 fn prepare_tile(path: &Path) -> Result<()> {
     let c = BondedSpecimenConfig::default();
     if path.exists() {
-        let file = hfdem_specimen::SpecimenFile::read(path)?;
-        if file.check_genesis(path, &c.tile).is_ok() {
-            eprintln!("bench: reusing the bonded tile {}", path.display());
-            return Ok(());
+        // the tile is a cache: one made by another genesis (older version, other parameters)
+        // is made again
+        let checked = hfdem_specimen::SpecimenFile::read(path)
+            .and_then(|file| file.check_genesis(path, &c.tile));
+        match checked {
+            Ok(()) => {
+                eprintln!("bench: reusing the bonded tile {}", path.display());
+                return Ok(());
+            }
+            Err(e) => eprintln!("bench: not reusing the tile ({e})"),
         }
         std::fs::remove_file(path).with_context(|| format!("removing {}", path.display()))?;
     }

@@ -16,7 +16,8 @@ use std::path::{Path, PathBuf};
 
 /// The `format` tag of a specimen file.
 pub const SPECIMEN_FORMAT: &str = "hfdem-specimen";
-/// The version this build writes and reads.
+/// The version this build writes and reads. (Raise it when genesis makes other packings from
+/// the same parameters, so that an old file asks to be regenerated.)
 pub const SPECIMEN_VERSION: u32 = 1;
 
 /// The file's content.

@@ -4,11 +4,34 @@
 //!    target porosity), placed at half size at random non-overlapping positions in the box;
 //! 2. **expand**: the radii grow to full size in steps, the assembly (frictionless, local
 //!    damping 0.7) relaxing after each;
-//! 3. **servo**: the four walls, under servo control, install the small isotropic stress
-//!    `sigma_0` (a "locked-in" stress that makes the packing dense and every contact loaded);
+//! 3. **isotropic stress**: the small stress `sigma_0` (a "locked-in" stress that makes the
+//!    packing dense and every contact loaded) is installed. The packing after expansion carries
+//!    far more (tens of MPa: the target porosity is denser than the frictionless packing jams
+//!    at). With [`StressInstall::Servo`] (the default) the four walls, under servo control,
+//!    back off until the stress is within tolerance of `sigma_0` with the packing in
+//!    equilibrium. With [`StressInstall::Shrink`] the radii of all particles first shrink by
+//!    one factor per round, walls held, until the stress is within 1.2 `sigma_0` (Potyondy &
+//!    Cundall 2004, sec. 3.1, step 2: the radii "are changed uniformly"); the servo walls then
+//!    finish;
 //! 4. **floaters**: particles with fewer than `min_contacts` particle contacts grow in steps of
 //!    2 % (at most to 1.5 times their drawn radius) until they have enough, as in PFC's floater
-//!    elimination; the servo then brings the stress back to `sigma_0`.
+//!    elimination; the stress is then brought back to `sigma_0` as in step 3.
+//!
+//! Why `Shrink`: walls that back off from tens of MPa unload the box from its edges. A box of
+//! a few thousand disks or more then flows for a long time (its stress stays anisotropic and its
+//! unbalanced force ratio above 1e-2 for 2e5 steps: 4,660 disks fail after 190 s) and never
+//! meets the equilibrium criterion. Shrinking unloads every contact at once and the packing keeps
+//! its structure: 4,660 disks take 66 s, 18,631 disks 315 s (release build). At the end the
+//! shrinks (1-3 % of the radii in all) are undone by scaling the whole packing, positions,
+//! radii and box, by the inverse factor: with `k_n = 2 E_c t` a 2D packing's stresses do not
+//! depend on its length scale, so it keeps its stress and the drawn radii, in a box a little
+//! larger than `W x H` (as walls that back off leave it).
+//!
+//! The two give packings of the same porosity, coordination (3.3-3.4 contacts per disk) and
+//! floater fraction (12-13 %), but not the same rock: on the study's 5 lab specimens
+//! (285 disks) `Shrink` gave UCS 12.0 MPa against 9.3 and sigma_t 3.65 against 3.80 MPa, and
+//! on 5 hydrofrac blocks breakdown pressures about 2 MPa higher. The study's cases keep `Servo`,
+//! the protocol their references were checked with.
 //!
 //! Bonds are not part of the packing: they are installed on the loaded packing by the test that
 //! uses it (`hfdem_bonds::install_bonds`), so one packing serves every bond calibration.
@@ -29,6 +52,22 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
+/// How genesis brings the packing after expansion (tens of MPa) down to the isotropic stress
+/// `sigma_0` (module docs, step 3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum StressInstall {
+    /// The four walls, under servo control, back off until the packing carries `sigma_0` in
+    /// equilibrium (PHYSICS.md section 3: "install a small isotropic stress with servo walls").
+    /// Boxes of more than about 3,000 disks do not settle this way (use `Shrink`).
+    #[default]
+    Servo,
+    /// The radii of all particles shrink by one factor per round, walls held, to within
+    /// 1.2 `sigma_0` (Potyondy & Cundall 2004, sec. 3.1, step 2: the radii "are changed
+    /// uniformly"); then the servo walls finish. Settles boxes of any size, 2-4 times faster;
+    /// the shrinks are undone at the end by scaling the whole packing.
+    Shrink,
+}
+
 /// Genesis parameters of a rectangular specimen (SI units). Disk specimens (Brazilian tests)
 /// are cut from a square packing by the test.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -44,6 +83,8 @@ pub struct GenesisParams {
     pub porosity: f64,
     /// Isotropic stress installed by the servo walls, Pa (> 0; PFC: about 1 % of the UCS).
     pub isotropic_stress_pa: f64,
+    /// How the isotropic stress is installed (module docs, step 3).
+    pub stress_install: StressInstall,
     /// Relative tolerance of the installed stress on each axis, in (0, 0.2].
     pub stress_tolerance: f64,
     /// Least number of particle contacts of a non-floater (0 to 6; PFC: 3).
@@ -64,6 +105,7 @@ impl Default for GenesisParams {
             radii: RadiusDistribution::default(),
             porosity: 0.16,
             isotropic_stress_pa: 0.1e6,
+            stress_install: StressInstall::Servo,
             stress_tolerance: 0.01,
             min_contacts: 3,
             contact_modulus_pa: 7e9,
@@ -144,8 +186,12 @@ pub struct Packing {
     pub porosity: f64,
     /// Stress on the x and y walls at the end, Pa.
     pub stress_pa: DVec2,
-    /// Particles left with fewer than `min_contacts` contacts.
+    /// Particles left with fewer than `min_contacts` particle contacts.
     pub floaters: usize,
+    /// Such particles before floater elimination (after the isotropic stress; 0 in files
+    /// written before it was recorded).
+    #[serde(default)]
+    pub floaters_before_elimination: usize,
     /// Mechanical steps genesis took.
     pub steps: u64,
     /// The disks.
@@ -395,12 +441,18 @@ pub fn contact_counts(state: &State) -> Vec<u32> {
 /// PFC local damping of every genesis phase.
 const GENESIS_LOCAL_DAMPING: f64 = 0.7;
 
+/// Most rounds of the uniform shrink (each lowers the stress about 2.5 times: 25 rounds come
+/// down from 1e10 x the target).
+const SHRINK_ROUNDS: usize = 25;
+
 struct Run {
     state: State,
     walls: FrameWalls,
     handle: FrameHandle,
     steps: u64,
     skin_m: f64,
+    /// Product of the shrink factors so far (1 before any shrink).
+    shrunk: f64,
 }
 
 impl Run {
@@ -463,6 +515,83 @@ impl Run {
         Ok(())
     }
 
+    /// Mean wall stress `(sigma_x + sigma_y) / 2` over `block` steps, Pa (one step's reading
+    /// rattles with the particles).
+    fn mean_stress(
+        &mut self,
+        pipe: &mut Pipeline,
+        block: u64,
+        phase: &'static str,
+    ) -> Result<f64, GenesisError> {
+        let mut s = DVec2::ZERO;
+        for _ in 0..block {
+            self.steps(pipe, 1, phase)?;
+            s += read_frame(&self.state, &self.walls, DVec2::ZERO).stress_pa;
+        }
+        Ok(0.5 * (s.x + s.y) / block as f64)
+    }
+
+    /// Step 3a (module docs): walls held, shrinks every radius by one factor per round until
+    /// the packing carries less than 1.2 `sigma_0` (the servo walls do the rest), for at most
+    /// [`SHRINK_ROUNDS`] rounds. Does nothing to a packing that already carries less.
+    fn shrink_to_stress(
+        &mut self,
+        p: &GenesisParams,
+        phase: &'static str,
+    ) -> Result<(), GenesisError> {
+        let target = p.isotropic_stress_pa;
+        self.handle.set(0, AxisControl::Hold);
+        self.handle.set(1, AxisControl::Hold);
+        for _ in 0..SHRINK_ROUNDS {
+            let mut pipe = self.pipeline(phase)?;
+            self.relax(&mut pipe, 1e-2, 200, 4000, phase)?;
+            let sigma = self.mean_stress(&mut pipe, 50, phase)?;
+            if sigma < 1.2 * target {
+                break;
+            }
+            // m: mean overlap over mean centre distance of the particle contacts. Scaling every
+            // radius by f lowers each overlap by (1 - f) (r_i + r_j), so f = 1 - m takes the
+            // mean overlap to zero. The round removes 0.9 of the excess over the target's share
+            // of it; the packing re-settles and carries about 0.4 of the stress it had, so a
+            // few rounds reach the target from above without overshooting into a loose packing.
+            let (c, pr) = (&self.state.contacts, &self.state.particles);
+            let (mut overlap, mut reach) = (0.0, 0.0);
+            for k in 0..c.len() {
+                if c.overlap_m[k] > 0.0 {
+                    overlap += c.overlap_m[k];
+                    reach += pr.radius[c.i[k] as usize] + pr.radius[c.j[k] as usize];
+                }
+            }
+            if reach <= 0.0 {
+                break;
+            }
+            let m = overlap / reach;
+            let f = 1.0 - 0.9 * m * (1.0 - target / sigma);
+            for i in 0..self.state.particles.len() {
+                let r = self.state.particles.radius[i] * f;
+                self.state.particles.set_radius(i, r, p.density_kg_m3);
+            }
+            self.shrunk *= f;
+        }
+        Ok(())
+    }
+
+    /// Puts both axes under the isotropic servo to `sigma_0`.
+    fn set_servo(&mut self, p: &GenesisParams) {
+        // at most 0.2 % of the smallest radius per step at the walls
+        let max_rate = 0.004 * p.radii.min_radius_m
+            / (self.state.clock.dt_s.max(1e-300) * p.width_m.max(p.height_m));
+        for axis in 0..2 {
+            self.handle.set(
+                axis,
+                AxisControl::ServoMean {
+                    stress_pa: p.isotropic_stress_pa,
+                    max_strain_rate_1_s: max_rate,
+                },
+            );
+        }
+    }
+
     /// Servo to the isotropic stress until both axes are within tolerance and the assembly is
     /// in equilibrium.
     fn servo(
@@ -471,19 +600,8 @@ impl Run {
         p: &GenesisParams,
         max: u64,
     ) -> Result<(), GenesisError> {
-        // at most 0.2 % of the smallest radius per step at the walls
-        let max_rate = 0.004 * p.radii.min_radius_m
-            / (self.state.clock.dt_s.max(1e-300) * p.width_m.max(p.height_m));
+        self.set_servo(p);
         let target = p.isotropic_stress_pa;
-        for axis in 0..2 {
-            self.handle.set(
-                axis,
-                AxisControl::ServoMean {
-                    stress_pa: target,
-                    max_strain_rate_1_s: max_rate,
-                },
-            );
-        }
         let block = 50;
         let mut done = 0;
         let mut calm = 0;
@@ -512,12 +630,11 @@ impl Run {
                     sy: s.y,
                     unbalanced,
                     advice: if stress_ok {
-                        // seen with one box of 10^4 disks: the stress within 3 %, the ratio
-                        // stuck near 2.5e-2
+                        // seen with Servo in boxes of a few thousand disks and more
                         "the stress is within genesis.stress_tolerance but the packing is not in \
-                         equilibrium: a box this large does not settle in time; generate a smaller \
-                         box (a few thousand disks) and tile it \
-                         (hfdem_specimen::workload::tile_mirrored)"
+                         equilibrium: the frictionless packing still flows; set \
+                         genesis.stress_install = Shrink (settles boxes of any size), or generate \
+                         a smaller box and tile it (hfdem_specimen::workload::tile_mirrored)"
                     } else {
                         "raise genesis.stress_tolerance or lower genesis.isotropic_stress_pa"
                     },
@@ -567,6 +684,7 @@ pub fn generate(
         handle: FrameHandle::default(),
         steps: 0,
         skin_m: 0.2 * p.radii.min_radius_m,
+        shrunk: 1.0,
     };
     // 2. expansion, in 12 geometric steps
     let increments = 12;
@@ -579,22 +697,32 @@ pub fn generate(
         run.relax(&mut pipe, 1e-2, 200, 4000, "expansion")?;
         progress(GenesisPhase::Expand, k as f64 / increments as f64);
     }
-    // 3. isotropic stress
+    // 3. isotropic stress: (uniform shrink, then) servo walls
+    if p.stress_install == StressInstall::Shrink {
+        run.shrink_to_stress(p, "isotropic stress (shrink)")?;
+    }
     let mut pipe = run.pipeline("servo")?;
     run.servo(&mut pipe, p, 200_000)?;
     progress(GenesisPhase::Servo, 1.0);
     // 4. floater elimination
-    let mut grown: Vec<f64> = radii.clone();
+    // (from the radii after the shrink; the cap is 1.5 x the drawn radius, shrunk as the rest)
+    let mut grown: Vec<f64> = run.state.particles.radius.clone();
+    let cap = 1.5 * run.shrunk;
     let rounds = 25;
-    // the walls stand still while floaters grow (the servo brings the stress back afterwards)
+    // the walls stand still while floaters grow (step 3's means bring the stress back
+    // afterwards)
     run.handle.set(0, AxisControl::Hold);
     run.handle.set(1, AxisControl::Hold);
+    let floaters_before = contact_counts(&run.state)
+        .iter()
+        .filter(|&&c| c < p.min_contacts)
+        .count();
     for round in 0..rounds {
         let counts = contact_counts(&run.state);
         let mut changed = false;
         for i in 0..grown.len() {
-            if counts[i] < p.min_contacts && grown[i] < 1.5 * radii[i] {
-                grown[i] = (grown[i] * 1.02).min(1.5 * radii[i]);
+            if counts[i] < p.min_contacts && grown[i] < cap * radii[i] {
+                grown[i] = (grown[i] * 1.02).min(cap * radii[i]);
                 run.state.particles.set_radius(i, grown[i], p.density_kg_m3);
                 changed = true;
             }
@@ -605,6 +733,9 @@ pub fn generate(
         let mut pipe = run.pipeline("floater elimination")?;
         run.relax(&mut pipe, 1e-2, 200, 2000, "floater elimination")?;
         progress(GenesisPhase::Floaters, (round + 1) as f64 / rounds as f64);
+    }
+    if p.stress_install == StressInstall::Shrink {
+        run.shrink_to_stress(p, "floater elimination (shrink)")?;
     }
     let mut pipe = run.pipeline("servo")?;
     run.servo(&mut pipe, p, 200_000)?;
@@ -621,19 +752,39 @@ pub fn generate(
         .iter()
         .map(|r| std::f64::consts::PI * r * r)
         .sum();
-    let size = reading.size_m;
+    // undo the shrinks by scaling the whole packing (positions about the lower-left corner,
+    // radii, box) by 1 / shrunk: in 2D with k_n = 2 E_c t a contact's force scales with the
+    // length and the lengths it spreads over with it, so every stress stays as it is and the
+    // radii are the drawn ones again; the box ends larger than W x H, as walls that back off
+    // leave it. (Nothing to undo, and no bit changed, without a shrink.)
+    let low = DVec2::new(left, bottom);
+    let unit = 1.0 / run.shrunk;
+    let scale = |v: DVec2| {
+        if run.shrunk == 1.0 {
+            v
+        } else {
+            low + (v - low) * unit
+        }
+    };
+    let scale_len = |r: f64| if run.shrunk == 1.0 { r } else { r * unit };
+    let size = DVec2::new(scale_len(reading.size_m.x), scale_len(reading.size_m.y));
+    let area = scale_len(scale_len(area));
     Ok(Packing {
-        box_low_m: DVec2::new(left, bottom),
+        box_low_m: low,
         box_size_m: size,
         porosity: 1.0 - area / (size.x * size.y),
         stress_pa: reading.stress_pa,
         floaters,
+        floaters_before_elimination: floaters_before,
         steps: run.steps,
         disks: (0..st.particles.len())
-            .map(|i| PackedDisk {
-                x: st.particles.position[i].x,
-                y: st.particles.position[i].y,
-                r: st.particles.radius[i],
+            .map(|i| {
+                let c = scale(st.particles.position[i]);
+                PackedDisk {
+                    x: c.x,
+                    y: c.y,
+                    r: scale_len(st.particles.radius[i]),
+                }
             })
             .collect(),
     })

@@ -2,7 +2,7 @@
 //!
 //! | item | kind | what | source |
 //! |---|---|---|---|
-//! | [`generate`] | set-up | PFC material genesis: fill, radius expansion to a target porosity, servo-installed isotropic stress, floater elimination | Potyondy & Cundall 2004, sec. 3.1; PHYSICS.md sec. 3 |
+//! | [`generate`] | set-up | PFC material genesis: fill, radius expansion to a target porosity, isotropic stress installed by servo walls (or first a uniform shrink of the radii, `StressInstall::Shrink`), floater elimination | Potyondy & Cundall 2004, sec. 3.1; PHYSICS.md sec. 3 |
 //! | [`SpecimenFile`], [`load_or_generate`] | file | a packing saved once, versioned, checked against the genesis parameters that made it | — |
 //! | [`LoadFrame`] | stage, phase Monitor | two pairs of walls: held, closing at a speed (platens), or servo-controlled to a stress | PFC2D wall servo (Itasca); Potyondy & Cundall 2004 |
 //! | [`read_frame`] | measurement | wall stresses `sigma = F / L` (t = 1 m) and the frame size | — |
@@ -43,6 +43,6 @@ pub use frame::{
 };
 pub use genesis::{
     contact_counts, generate, unbalanced_force_ratio, GenesisError, GenesisParams, GenesisPhase,
-    PackedDisk, Packing,
+    PackedDisk, Packing, StressInstall,
 };
 pub use radii::{RadiusDistribution, RadiusLaw};

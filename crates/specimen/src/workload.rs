@@ -160,6 +160,7 @@ pub fn tile_mirrored(tile: &Packing, nx: usize, ny: usize) -> Packing {
         porosity: tile.porosity,
         stress_pa: tile.stress_pa,
         floaters: tile.floaters * nx * ny,
+        floaters_before_elimination: tile.floaters_before_elimination * nx * ny,
         steps: tile.steps,
         disks,
     }
@@ -315,6 +316,7 @@ mod tests {
             porosity: 0.5,
             stress_pa: DVec2::ONE,
             floaters: 0,
+            floaters_before_elimination: 0,
             steps: 1,
             disks: vec![
                 PackedDisk {
