@@ -2,7 +2,7 @@
 
 mod common;
 use hfdem::scenario::{load, ScenarioError};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 fn write(name: &str, text: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("hfdem-bad-input-{}", std::process::id()));
@@ -16,7 +16,7 @@ fn base() -> String {
     std::fs::read_to_string(common::scenarios().join("collision-pair.ron")).unwrap()
 }
 
-fn err(path: &PathBuf, sets: &[&str]) -> ScenarioError {
+fn err(path: &Path, sets: &[&str]) -> ScenarioError {
     let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
     load(path, &sets).expect_err("bad input must be rejected")
 }

@@ -337,7 +337,12 @@ fn write_map(dir: &Path, m: &hfdem_scenario::report::MapFigure) -> anyhow::Resul
         segments: m
             .segments
             .iter()
-            .map(|&(a, b, k, w)| (a, b, c(k), w))
+            .map(|s| viz::Segment {
+                a: s.a,
+                b: s.b,
+                colour: c(s.colour),
+                width_px: s.width_px,
+            })
             .collect(),
         legend: m.legend.iter().map(|(l, k)| (l.clone(), c(*k))).collect(),
     };

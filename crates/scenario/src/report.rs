@@ -137,10 +137,23 @@ pub struct MapFigure {
     pub disks: Vec<((f64, f64, f64), Colour)>,
     /// Filled polygons (vertices in m).
     pub polygons: Vec<(Vec<(f64, f64)>, Colour)>,
-    /// Segments `(a, b)` in m, colour, width in pixels.
-    pub segments: Vec<((f64, f64), (f64, f64), Colour, u32)>,
+    /// Straight lines (crack traces, stress ticks).
+    pub segments: Vec<MapSegment>,
     /// Legend entries.
     pub legend: Vec<(String, Colour)>,
+}
+
+/// A straight line of a [`MapFigure`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MapSegment {
+    /// One end, m.
+    pub a: (f64, f64),
+    /// The other end, m.
+    pub b: (f64, f64),
+    /// Its colour.
+    pub colour: Colour,
+    /// Its width, pixels.
+    pub width_px: u32,
 }
 
 /// A file a case hands to the runner for the run directory.

@@ -16,10 +16,23 @@ pub struct MapScene {
     pub disks: Vec<((f64, f64, f64), Rgb)>,
     /// Filled polygons (vertices in m).
     pub polygons: Vec<(Vec<(f64, f64)>, Rgb)>,
-    /// Segments `(a, b)` in m, colour, width in pixels.
-    pub segments: Vec<((f64, f64), (f64, f64), Rgb, u32)>,
+    /// Straight lines.
+    pub segments: Vec<Segment>,
     /// Legend entries.
     pub legend: Vec<(String, Rgb)>,
+}
+
+/// A straight line of a [`MapScene`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Segment {
+    /// One end, m.
+    pub a: (f64, f64),
+    /// The other end, m.
+    pub b: (f64, f64),
+    /// Its colour.
+    pub colour: Rgb,
+    /// Its width, pixels (at least 1 is drawn).
+    pub width_px: u32,
 }
 
 fn rgb(c: Rgb) -> RGBColor {
@@ -118,11 +131,11 @@ pub fn render_map(scene: &MapScene, out: &Path, size: (u32, u32)) -> Result<(), 
                 }),
         )
         .map_err(|e| de(&e))?;
-    for &(a, bb, c, w) in &scene.segments {
+    for s in &scene.segments {
         chart
             .draw_series(std::iter::once(PathElement::new(
-                vec![a, bb],
-                rgb(c).stroke_width(w.max(1)),
+                vec![s.a, s.b],
+                rgb(s.colour).stroke_width(s.width_px.max(1)),
             )))
             .map_err(|e| de(&e))?;
     }

@@ -2,8 +2,9 @@
 //! (sigma_max vertical, sigma_min horizontal), the pore network carrying it into the cracks it
 //! opens.
 //!
-//! References: Hubbert & Willis (1957) for an impermeable rock, `P_b = 3 sigma_min - sigma_max
-//! + T - P0` (T1.9); Haimson & Fairhurst (1967) for a penetrating fluid,
+//! References: Hubbert & Willis (1957) for an impermeable rock,
+//! `P_b = 3 sigma_min - sigma_max + T - P0` (T1.9); Haimson & Fairhurst (1967) for a penetrating
+//! fluid,
 //! `P_b = (3 sigma_min - sigma_max + T - 2 eta P0) / (2 (1 - eta))`,
 //! `eta = alpha (1 - 2 nu) / (2 (1 - nu))` (the form of Zoback, Reservoir Geomechanics, eq. 7.6);
 //! `T` from a direct tension test of the same rock. The fracture should grow parallel to

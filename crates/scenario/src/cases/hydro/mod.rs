@@ -12,7 +12,7 @@ use super::lab::{bonded_stages, genesis_for, servo_speed_cap, specimen, specimen
 use super::{build, pipeline_error, CaseContext};
 use crate::error::ScenarioError;
 use crate::format::{Hydrofrac, Rock, Scenario, TensionSource};
-use crate::report::{Colour, MapFigure};
+use crate::report::{Colour, MapFigure, MapSegment};
 use hfdem_core::{fingerprint, Crack, CrackKind, DVec2, Pipeline, State};
 use hfdem_hydro::{
     Borehole, Boundaries, DomainView, HydroHandle, HydroParams, HydroReadout, PoreNetwork,
@@ -435,7 +435,12 @@ pub fn crack_map(name: &str, title: String, inj: &Injection, wet_fraction: f64) 
             } else {
                 RED
             };
-            ((a.x, a.y), (b.x, b.y), colour, 2)
+            MapSegment {
+                a: (a.x, a.y),
+                b: (b.x, b.y),
+                colour,
+                width_px: 2,
+            }
         })
         .collect();
     MapFigure {
@@ -476,7 +481,12 @@ pub fn stress_map(name: &str, title: String, state: &State) -> MapFigure {
             ];
             let h = dir * (0.85 * p.radius[i]);
             let (a, b) = (p.position[i] - h, p.position[i] + h);
-            ((a.x, a.y), (b.x, b.y), colour, 2)
+            MapSegment {
+                a: (a.x, a.y),
+                b: (b.x, b.y),
+                colour,
+                width_px: 2,
+            }
         })
         .collect();
     MapFigure {
