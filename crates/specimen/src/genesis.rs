@@ -21,7 +21,7 @@
 //! a few thousand disks or more then flows for a long time (its stress stays anisotropic and its
 //! unbalanced force ratio above 1e-2 for 2e5 steps: 4,660 disks fail after 190 s) and never
 //! meets the equilibrium criterion. Shrinking unloads every contact at once and the packing keeps
-//! its structure: 4,660 disks take 66 s, 18,631 disks 315 s (release build). At the end the
+//! its structure: 4,660 disks take about 50 s, 18,631 disks 208 s (release build). At the end the
 //! shrinks (1-3 % of the radii in all) are undone by scaling the whole packing, positions,
 //! radii and box, by the inverse factor: with `k_n = 2 E_c t` a 2D packing's stresses do not
 //! depend on its length scale, so it keeps its stress and the drawn radii, in a box a little
@@ -29,8 +29,10 @@
 //!
 //! The two give packings of the same porosity, coordination (3.3-3.4 contacts per disk) and
 //! floater fraction (12-13 %), but not the same rock: on the study's 5 lab specimens
-//! (285 disks) `Shrink` gave UCS 12.0 MPa against 9.3 and sigma_t 3.65 against 3.80 MPa, and
-//! on 5 hydrofrac blocks breakdown pressures about 2 MPa higher. The study's cases keep `Servo`,
+//! (285 disks, 12 across) `Shrink` gave UCS 12.0 MPa against 9.3 and sigma_t 3.65 against
+//! 3.80 MPa, and on 3 hydrofrac blocks breakdown pressures 0.6-2.5 MPa higher; at 23 disks
+//! across the two agree to 3 digits (UCS 11.69 MPa, sigma_t 3.43 MPa). The study's cases keep
+//! `Servo`,
 //! the protocol their references were checked with.
 //!
 //! Bonds are not part of the packing: they are installed on the loaded packing by the test that
@@ -58,7 +60,8 @@ use serde::{Deserialize, Serialize};
 pub enum StressInstall {
     /// The four walls, under servo control, back off until the packing carries `sigma_0` in
     /// equilibrium (PHYSICS.md section 3: "install a small isotropic stress with servo walls").
-    /// Boxes of more than about 3,000 disks do not settle this way (use `Shrink`).
+    /// Boxes of a few thousand disks do not settle this way (2,051 did, 4,660 did not): use
+    /// `Shrink`.
     #[default]
     Servo,
     /// The radii of all particles shrink by one factor per round, walls held, to within
