@@ -337,7 +337,7 @@ fn write_map(dir: &Path, m: &hfdem_scenario::report::MapFigure) -> anyhow::Resul
         segments: m
             .segments
             .iter()
-            .map(|s| viz::Segment {
+            .map(|s| viz::ColoredSegment {
                 a: s.a,
                 b: s.b,
                 colour: c(s.colour),

@@ -38,7 +38,7 @@ pub use frame::{
     BUILTIN_FIELDS,
 };
 pub use hfdem_record::{ParticleFrame, Recording};
-pub use map::{render_map, MapScene, Segment};
+pub use map::{render_map, MapScene};
 pub use plot::{plot_loglog, plot_series, Axis, Corner, Curve, LineStyle, Plot};
 
 /// Default size of a frame picture, pixels.

@@ -2,7 +2,7 @@
 //! stress directions) at true, equal scale, with a legend.
 
 use crate::colour::Rgb;
-use crate::frame::{equal_scale, extent};
+use crate::frame::{equal_scale, extent, ColoredSegment};
 use crate::{check_size, create_parent, draw_error, fonts, format_number, VizError, FONT};
 use plotters::prelude::*;
 use std::path::Path;
@@ -17,22 +17,9 @@ pub struct MapScene {
     /// Filled polygons (vertices in m).
     pub polygons: Vec<(Vec<(f64, f64)>, Rgb)>,
     /// Straight lines.
-    pub segments: Vec<Segment>,
+    pub segments: Vec<ColoredSegment>,
     /// Legend entries.
     pub legend: Vec<(String, Rgb)>,
-}
-
-/// A straight line of a [`MapScene`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Segment {
-    /// One end, m.
-    pub a: (f64, f64),
-    /// The other end, m.
-    pub b: (f64, f64),
-    /// Its colour.
-    pub colour: Rgb,
-    /// Its width, pixels (at least 1 is drawn).
-    pub width_px: u32,
 }
 
 fn rgb(c: Rgb) -> RGBColor {
