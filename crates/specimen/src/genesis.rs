@@ -518,20 +518,20 @@ impl Run {
         Ok(())
     }
 
-    /// Mean wall stress `(sigma_x + sigma_y) / 2` over `block` steps, Pa (one step's reading
-    /// rattles with the particles).
-    fn mean_stress(
+    /// Runs `block` steps and returns the sum of their wall stresses `(sigma_x, sigma_y)`, Pa
+    /// (callers average it: one step's reading rattles with the particles).
+    fn stress_sum(
         &mut self,
         pipe: &mut Pipeline,
         block: u64,
         phase: &'static str,
-    ) -> Result<f64, GenesisError> {
+    ) -> Result<DVec2, GenesisError> {
         let mut s = DVec2::ZERO;
         for _ in 0..block {
             self.steps(pipe, 1, phase)?;
             s += read_frame(&self.state, &self.walls, DVec2::ZERO).stress_pa;
         }
-        Ok(0.5 * (s.x + s.y) / block as f64)
+        Ok(s)
     }
 
     /// Step 3a (module docs): walls held, shrinks every radius by one factor per round until
@@ -548,7 +548,9 @@ impl Run {
         for _ in 0..SHRINK_ROUNDS {
             let mut pipe = self.pipeline(phase)?;
             self.relax(&mut pipe, 1e-2, 200, 4000, phase)?;
-            let sigma = self.mean_stress(&mut pipe, 50, phase)?;
+            let block = 50;
+            let sum = self.stress_sum(&mut pipe, block, phase)?;
+            let sigma = 0.5 * (sum.x + sum.y) / block as f64;
             if sigma < 1.2 * target {
                 break;
             }
@@ -610,12 +612,7 @@ impl Run {
         let mut calm = 0;
         loop {
             // the block's mean stress: one step's reading rattles with the particles
-            let mut s = DVec2::ZERO;
-            for _ in 0..block {
-                self.steps(pipe, 1, "servo")?;
-                s += read_frame(&self.state, &self.walls, DVec2::ZERO).stress_pa;
-            }
-            s /= block as f64;
+            let s = self.stress_sum(pipe, block, "servo")? / block as f64;
             done += block;
             let unbalanced = unbalanced_force_ratio(&self.state);
             let stress_ok = (0.5 * (s.x + s.y) / target - 1.0).abs() < p.stress_tolerance;
