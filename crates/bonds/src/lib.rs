@@ -79,6 +79,7 @@
 
 mod install;
 pub mod law;
+pub mod law_x2;
 mod output;
 mod params;
 pub mod specimen;

@@ -21,10 +21,13 @@ use crate::law::{
     geometry, parallel_bond_lanes, stresses, BodyLanes, BondBody, BondLanesOut, BondLoad,
     BondProps, LoadLanes, PropLanes, LANES,
 };
+use crate::law_x2::{parallel_bond_x2, BondBodyX2, BondLoadX2, BondPropsX2};
 use hfdem_core::{Access, BondList, Crack, DVec2, DtBound, Field, Phase, Stage, StageError, State};
+use hfdem_particles::law_x2::{pair, unxy};
 use hfdem_particles::neighbors::{sum_pair_slots, PairAdjacency};
 #[cfg(target_arch = "x86_64")]
-use hfdem_particles::simd::{interleave_avx512, pair_kernel_isa, pair_slots_as_f64, PairKernelIsa};
+use hfdem_particles::simd::{interleave_avx512, pair_slots_as_f64};
+use hfdem_particles::simd::{pair_kernel_isa, PairKernelIsa, UnsupportedKernel};
 use rayon::prelude::*;
 
 /// Particles per parallel task (the task evaluates the bonds whose first particle is among them,
@@ -49,18 +52,37 @@ pub const CHUNK: usize = 2048;
 /// radius: the lever arm of the shear springs). The contact stiffnesses are the series mix of the
 /// two materials, as `LinearContact` uses them; a contact counts when the pair is in the contact
 /// list and overlaps at the current positions.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct ParallelBonds {
     /// Per-particle adjacency of the pair list, for the ordered gather.
     adj: PairAdjacency,
     /// (bonds, particles) the adjacency was built for.
     built_for: (usize, usize),
+    /// The form the bond kernel runs in.
+    kernel: PairKernelIsa,
+}
+
+impl Default for ParallelBonds {
+    fn default() -> Self {
+        Self {
+            adj: PairAdjacency::default(),
+            built_for: (0, 0),
+            kernel: pair_kernel_isa(),
+        }
+    }
 }
 
 impl ParallelBonds {
     /// A new stage.
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// The same stage with its bond kernel in the form `kernel` instead of the detected one
+    /// ([`pair_kernel_isa`]); every form gives the same bits.
+    pub fn with_kernel(mut self, kernel: PairKernelIsa) -> Result<Self, UnsupportedKernel> {
+        self.kernel = kernel.check()?;
+        Ok(self)
     }
 
     fn check(&self, state: &State) -> Result<(), String> {
@@ -228,21 +250,164 @@ struct BondView<'a> {
     bbeta: &'a [f64],
     intact: &'a [bool],
     dt: f64,
+    /// The form to run in (checked against the CPU when it was set).
+    kernel: PairKernelIsa,
 }
 
 impl BondView<'_> {
     /// Evaluates the intact bonds of one chunk into its slots ([`LANES`] at a time); returns
     /// the failures in bond order.
     fn run(&self, s: &mut Slots<'_>) -> Vec<Failure> {
-        #[cfg(target_arch = "x86_64")]
-        match pair_kernel_isa() {
-            // SAFETY: `pair_kernel_isa` returns Avx512f only when the CPU supports AVX-512F.
-            PairKernelIsa::Avx512f => return unsafe { self.run_avx512(s) },
-            // SAFETY: `pair_kernel_isa` returns Avx2 only when the CPU supports AVX2.
-            PairKernelIsa::Avx2 => return unsafe { self.run_avx2(s) },
-            PairKernelIsa::Portable => {}
+        match self.kernel {
+            // SAFETY: the stage's kernel is Avx512f only when the CPU supports AVX-512F.
+            #[cfg(target_arch = "x86_64")]
+            PairKernelIsa::Avx512f => unsafe { self.run_avx512(s) },
+            // SAFETY: the stage's kernel is Avx2 only when the CPU supports AVX2.
+            #[cfg(target_arch = "x86_64")]
+            PairKernelIsa::Avx2 => unsafe { self.run_avx2(s) },
+            PairKernelIsa::X2 => self.run_x2(s),
+            _ => self.run_generic::<false>(s),
         }
-        self.run_generic::<false>(s)
+    }
+
+    /// Evaluates the intact bonds of one chunk into its slots two at a time with
+    /// [`parallel_bond_x2`] (a lone last bond repeats itself in the second lane, whose results
+    /// are unused); returns the failures in bond order.
+    fn run_x2(&self, s: &mut Slots<'_>) -> Vec<Failure> {
+        let mut failed = Vec::new();
+        let len = s.normal.len();
+        let np = self.pos.len();
+        let (pos, vel, spin, rad) = (
+            &self.pos[..np],
+            &self.vel[..np],
+            &self.spin[..np],
+            &self.rad[..np],
+        );
+        let body = |q: usize| BondBody {
+            x: pos[q],
+            v: vel[q],
+            w: spin[q],
+            r: rad[q],
+        };
+        // this chunk's bonds, as slices of one length
+        let r = s.base..s.base + len;
+        let (bi, bj, intact) = (
+            &self.bi[r.clone()],
+            &self.bj[r.clone()],
+            &self.intact[r.clone()],
+        );
+        let (brad, bkn, bks) = (
+            &self.brad[r.clone()],
+            &self.bkn[r.clone()],
+            &self.bks[r.clone()],
+        );
+        let (bsc, btc, bbeta) = (&self.bsc[r.clone()], &self.btc[r.clone()], &self.bbeta[r]);
+        let (normal, shear, moment) = (
+            &mut s.normal[..len],
+            &mut s.shear[..len],
+            &mut s.moment[..len],
+        );
+        let (force, torque) = (&mut s.force[..len], &mut s.torque[..len]);
+        let props = |q: usize| BondProps {
+            radius_m: brad[q],
+            normal_stiffness_pa_m: bkn[q],
+            shear_stiffness_pa_m: bks[q],
+            tensile_strength_pa: bsc[q],
+            shear_strength_pa: btc[q],
+            moment_contribution: bbeta[q],
+        };
+        let mut q = 0;
+        while q < len {
+            let q1 = (q + 1).min(len - 1);
+            let lanes = q1 - q + 1;
+            let live = [intact[q], lanes == 2 && intact[q1]];
+            if !live[0] && !live[1] {
+                q += 2;
+                continue;
+            }
+            if PREFETCH_BODIES {
+                let ahead = q + 4 * LANES;
+                if ahead + 2 <= len {
+                    for &j in &bj[ahead..ahead + 2] {
+                        let j = j as usize;
+                        prefetch(pos, j);
+                        prefetch(vel, j);
+                        prefetch(spin, j);
+                        prefetch(rad, j);
+                    }
+                }
+            }
+            let (i0, j0, i1, j1) = (
+                bi[q] as usize,
+                bj[q] as usize,
+                bi[q1] as usize,
+                bj[q1] as usize,
+            );
+            let a = BondBodyX2::new(&body(i0), &body(i1));
+            let b = BondBodyX2::new(&body(j0), &body(j1));
+            let px = BondPropsX2 {
+                rb: pair(brad[q], brad[q1]),
+                kn: pair(bkn[q], bkn[q1]),
+                ks: pair(bks[q], bks[q1]),
+                sc: pair(bsc[q], bsc[q1]),
+                tc: pair(btc[q], btc[q1]),
+                beta: pair(bbeta[q], bbeta[q1]),
+            };
+            let mut lx = BondLoadX2 {
+                fn_n: pair(normal[q], normal[q1]),
+                fs_n: pair(shear[q], shear[q1]),
+                m_nm: pair(moment[q], moment[q1]),
+            };
+            let out = parallel_bond_x2(&px, &mut lx, &a, &b, self.dt);
+            let fail = out.failing();
+            let fo = unxy(out.on_b[0], out.on_b[1]);
+            let to = unxy(out.torque_a, out.torque_b);
+            if live == [true, true] && fail == 0 {
+                // the common case: two intact bonds, neither failing
+                let (n2, s2, m2) = (lx.fn_n.to_array(), lx.fs_n.to_array(), lx.m_nm.to_array());
+                for l in 0..2 {
+                    normal[q + l] = n2[l];
+                    shear[q + l] = s2[l];
+                    moment[q + l] = m2[l];
+                    force[q + l] = DVec2::from_array(fo[l]);
+                    torque[q + l] = to[l];
+                }
+                q += 2;
+                continue;
+            }
+            for l in 0..lanes {
+                let k = q + l;
+                if !live[l] {
+                    continue;
+                }
+                let after = lx.lane(l);
+                if fail & (1 << l) != 0 {
+                    // a failed bond applies no force this step; the loads before the step are
+                    // still in the slots
+                    let before = BondLoad {
+                        normal_force_n: normal[k],
+                        shear_force_n: shear[k],
+                        moment_n_m: moment[k],
+                    };
+                    failed.push(Failure {
+                        bond: (s.base + k) as u32,
+                        kind: out.failure(l).expect("a failure"),
+                        released_j: released_energy_j(&props(k), &before, &after),
+                        stresses_pa: (out.sigma_max_pa.to_array()[l], out.tau_max_pa.to_array()[l]),
+                    });
+                    force[k] = DVec2::ZERO;
+                    torque[k] = [0.0; 2];
+                } else {
+                    force[k] = DVec2::from_array(fo[l]);
+                    torque[k] = to[l];
+                }
+                normal[k] = after.normal_force_n;
+                shear[k] = after.shear_force_n;
+                moment[k] = after.moment_n_m;
+            }
+            q += 2;
+        }
+        failed
     }
 
     /// The same code compiled for AVX2. No FMA: the bits of the portable build.
@@ -771,6 +936,7 @@ impl Stage for ParallelBonds {
             bbeta,
             intact,
             dt,
+            kernel: self.kernel,
         };
         let failures: Vec<Vec<Failure>> = tasks
             .into_par_iter()

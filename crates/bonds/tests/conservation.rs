@@ -1,10 +1,11 @@
 //! Bond forces and moments are equal and opposite; random small bonded clusters conserve linear
 //! and angular momentum to round-off (bonds, contacts and breaks together); the bits do not
-//! depend on the number of threads.
+//! depend on the number of threads, nor on the form the pair kernels run in.
 
 use hfdem_bonds::specimen::HexBlock;
 use hfdem_bonds::{install_bonds, InstallOptions, ParallelBondParams, ParallelBonds};
 use hfdem_core::*;
+use hfdem_particles::simd::{pair_kernel_isa, PairKernelIsa};
 use hfdem_particles::{Leapfrog, LinearContact, LinearContactParams};
 use proptest::prelude::*;
 
@@ -208,8 +209,9 @@ fn bond_forces_and_moments_are_equal_and_opposite() {
 }
 
 /// A bonded lattice larger than one chunk of the bond and gather loops, shaken hard enough to
-/// break bonds, run in a pool of `threads` threads: the particle fingerprint and the cracks.
-fn shaken_lattice(threads: usize) -> (String, Vec<Crack>, f64) {
+/// break bonds, run in a pool of `threads` threads with the contact and bond kernels in the form
+/// `kernel`: the particle fingerprint and the cracks.
+fn shaken_lattice(threads: usize, kernel: PairKernelIsa) -> (String, Vec<Crack>, f64) {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -247,7 +249,19 @@ fn shaken_lattice(threads: usize) -> (String, Vec<Crack>, f64) {
             safety_factor: 0.3,
             every_steps: 10,
         };
-        let mut p = Pipeline::build(stages(0.1e-3), control, &mut s).unwrap();
+        let stages: Vec<Box<dyn Stage>> = vec![
+            Box::new(
+                LinearContact::new(LinearContactParams {
+                    skin_m: 0.1e-3,
+                    ..Default::default()
+                })
+                .with_kernel(kernel)
+                .unwrap(),
+            ),
+            Box::new(ParallelBonds::new().with_kernel(kernel).unwrap()),
+            Box::new(Leapfrog::default()),
+        ];
+        let mut p = Pipeline::build(stages, control, &mut s).unwrap();
         p.run_steps(&mut s, 60).unwrap();
         (
             fingerprint(&s.particles),
@@ -259,13 +273,31 @@ fn shaken_lattice(threads: usize) -> (String, Vec<Crack>, f64) {
 
 #[test]
 fn same_bits_on_one_and_two_threads() {
-    let one = shaken_lattice(1);
-    let two = shaken_lattice(2);
+    let one = shaken_lattice(1, pair_kernel_isa());
+    let two = shaken_lattice(2, pair_kernel_isa());
     assert!(!one.1.is_empty(), "the shaking should break bonds");
     println!("{} cracks, {:.3e} J released", one.1.len(), one.2);
     assert_eq!(one.0, two.0);
     assert_eq!(one.1, two.1);
     assert_eq!(one.2.to_bits(), two.2.to_bits());
+}
+
+/// Every pair-kernel form this CPU runs (lane kernels: AVX-512F, AVX2, portable; two-lane
+/// vectors) gives the bits of the default form, breaks included.
+#[test]
+fn same_bits_with_every_kernel_form() {
+    let reference = shaken_lattice(2, pair_kernel_isa());
+    assert!(!reference.1.is_empty(), "the shaking should break bonds");
+    let mut forms = 0;
+    for kernel in PairKernelIsa::ALL.into_iter().filter(|k| k.supported()) {
+        let run = shaken_lattice(2, kernel);
+        assert_eq!(run.0, reference.0, "{kernel:?}");
+        assert_eq!(run.1, reference.1, "{kernel:?}");
+        assert_eq!(run.2.to_bits(), reference.2.to_bits(), "{kernel:?}");
+        forms += 1;
+    }
+    // the portable lane kernels and the two-lane vectors run everywhere
+    assert!(forms >= 2);
 }
 
 /// Kinetic energy at the full step from the half-step velocities around it (the discrete energy

@@ -8,10 +8,10 @@
 //! particle gathers its pairs in increasing pair order, so the bits never depend on thread count.
 
 use crate::law::{linear_pair, linear_pair_lanes, Body, MixedLaw, PairLanes, PairLanesOut, LANES};
+use crate::law_x2::{linear_pair_x2, unxy, xy, BodyX2, LawX2};
 use crate::neighbors::NeighborGrid;
 use crate::neighbors::{sum_pair_slots, PairAdjacency};
-#[cfg(target_arch = "x86_64")]
-use crate::simd::PairKernelIsa;
+use crate::simd::{PairKernelIsa, UnsupportedKernel};
 use hfdem_core::{Access, DVec2, DtBound, Field, Phase, Stage, StageError, State};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -84,6 +84,8 @@ pub struct LinearContact {
     wall_ref: Vec<DVec2>,
     touch_scratch: Vec<(usize, DVec2)>,
     rebuild_counter: Arc<AtomicU64>,
+    /// The form the pair kernel runs in.
+    kernel: PairKernelIsa,
 }
 
 impl LinearContact {
@@ -99,7 +101,20 @@ impl LinearContact {
             wall_ref: vec![],
             touch_scratch: vec![],
             rebuild_counter: Arc::default(),
+            kernel: crate::simd::pair_kernel_isa(),
         }
+    }
+
+    /// The same stage with its pair kernel in the form `kernel` instead of the detected one
+    /// ([`crate::simd::pair_kernel_isa`]); every form gives the same bits.
+    pub fn with_kernel(mut self, kernel: PairKernelIsa) -> Result<Self, UnsupportedKernel> {
+        self.kernel = kernel.check()?;
+        Ok(self)
+    }
+
+    /// The form the pair kernel runs in.
+    pub fn kernel(&self) -> PairKernelIsa {
+        self.kernel
     }
 
     /// Number of neighbour-list rebuilds so far.
@@ -254,7 +269,7 @@ impl LinearContact {
             inv_m: &p.inv_mass[..np],
             mat: &p.material[..np],
         };
-        let (laws, n_mat) = (&self.laws[..], self.n_mat);
+        let (laws, n_mat, kernel) = (&self.laws[..], self.n_mat, self.kernel);
         // When every particle has one material (walls may have others), every particle pair
         // has the same law, which the kernel then sets once instead of per lane.
         let uniform_law = match view.mat.first() {
@@ -295,6 +310,7 @@ impl LinearContact {
                 let k0 = pair_start[a0] as usize;
                 let m = sh.len();
                 let pairs = PairChunk {
+                    kernel,
                     view: &view,
                     laws,
                     n_mat,
@@ -509,6 +525,8 @@ struct BodyView<'a> {
 }
 
 struct PairChunk<'a> {
+    /// The form to run in (checked against the CPU when it was set).
+    kernel: PairKernelIsa,
     view: &'a BodyView<'a>,
     laws: &'a [MixedLaw],
     n_mat: usize,
@@ -529,15 +547,134 @@ impl PairChunk<'_> {
         to: &mut [[f64; 2]],
         ov: &mut [f64],
     ) -> (f64, f64) {
-        #[cfg(target_arch = "x86_64")]
-        match crate::simd::pair_kernel_isa() {
-            // SAFETY: `pair_kernel_isa` returns Avx512f only when the CPU supports AVX-512F.
-            PairKernelIsa::Avx512f => return unsafe { self.run_avx512(sh, fo, to, ov) },
-            // SAFETY: `pair_kernel_isa` returns Avx2 only when the CPU supports AVX2.
-            PairKernelIsa::Avx2 => return unsafe { self.run_avx2(sh, fo, to, ov) },
-            PairKernelIsa::Portable => {}
+        match self.kernel {
+            // SAFETY: the stage's kernel is Avx512f only when the CPU supports AVX-512F.
+            #[cfg(target_arch = "x86_64")]
+            PairKernelIsa::Avx512f => unsafe { self.run_avx512(sh, fo, to, ov) },
+            // SAFETY: the stage's kernel is Avx2 only when the CPU supports AVX2.
+            #[cfg(target_arch = "x86_64")]
+            PairKernelIsa::Avx2 => unsafe { self.run_avx2(sh, fo, to, ov) },
+            PairKernelIsa::X2 => self.run_x2(sh, fo, to, ov),
+            _ => self.run_generic::<false>(sh, fo, to, ov),
         }
-        self.run_generic::<false>(sh, fo, to, ov)
+    }
+
+    /// Evaluates the chunk two pairs at a time with [`linear_pair_x2`] (an odd last pair with
+    /// the scalar law, which gives the same bits); returns the (damping, friction) work summed
+    /// in pair order. The undamped form is used when no pair's law has a dashpot.
+    fn run_x2(
+        &self,
+        sh: &mut [DVec2],
+        fo: &mut [DVec2],
+        to: &mut [[f64; 2]],
+        ov: &mut [f64],
+    ) -> (f64, f64) {
+        let undamped = match self.uniform_law {
+            Some(k) => LawX2::splat(&self.laws[k]).undamped(),
+            None => self
+                .laws
+                .iter()
+                .all(|l| l.cn_per_sqrt_mass == 0.0 && l.cs_per_sqrt_mass == 0.0),
+        };
+        if undamped {
+            self.run_x2_with::<false>(sh, fo, to, ov)
+        } else {
+            self.run_x2_with::<true>(sh, fo, to, ov)
+        }
+    }
+
+    #[inline(always)]
+    fn run_x2_with<const DAMPED: bool>(
+        &self,
+        sh: &mut [DVec2],
+        fo: &mut [DVec2],
+        to: &mut [[f64; 2]],
+        ov: &mut [f64],
+    ) -> (f64, f64) {
+        let v = self.view;
+        let n = sh.len();
+        let (fo, to, ov) = (&mut fo[..n], &mut to[..n], &mut ov[..n]);
+        let (ci, cj) = (&self.ci[..n], &self.cj[..n]);
+        let np = v.pos.len();
+        let (pos, vel, spin, rad, inv_m, mat) = (
+            &v.pos[..np],
+            &v.vel[..np],
+            &v.spin[..np],
+            &v.rad[..np],
+            &v.inv_m[..np],
+            &v.mat[..np],
+        );
+        let body = |i: usize| Body {
+            x: pos[i],
+            v: vel[i],
+            w: spin[i],
+            r: rad[i],
+            inv_m: inv_m[i],
+        };
+        let law_of = |i: usize, j: usize| match self.uniform_law {
+            Some(k) => &self.laws[k],
+            None => &self.laws[mat[i] as usize * self.n_mat + mat[j] as usize],
+        };
+        let uniform = self.uniform_law.map(|k| LawX2::splat(&self.laws[k]));
+        let (mut damp, mut fric) = (0.0, 0.0);
+        let mut q = 0;
+        while q + 2 <= n {
+            #[cfg(target_arch = "x86_64")]
+            if PREFETCH {
+                let ahead = q + 4 * LANES;
+                if ahead + 2 <= n {
+                    for &j in &cj[ahead..ahead + 2] {
+                        prefetch(pos, j as usize);
+                        prefetch(vel, j as usize);
+                        prefetch(spin, j as usize);
+                        prefetch(rad, j as usize);
+                        prefetch(inv_m, j as usize);
+                    }
+                }
+            }
+            let (i0, j0, i1, j1) = (
+                ci[q] as usize,
+                cj[q] as usize,
+                ci[q + 1] as usize,
+                cj[q + 1] as usize,
+            );
+            let a = BodyX2::new(&body(i0), &body(i1));
+            let b = BodyX2::new(&body(j0), &body(j1));
+            let law = match uniform {
+                Some(l) => l,
+                None => LawX2::new(law_of(i0, j0), law_of(i1, j1)),
+            };
+            let mut shear = xy(sh[q], sh[q + 1]);
+            let f = linear_pair_x2::<DAMPED>(&law, &a, &b, &mut shear, self.dt);
+            let [s0, s1] = unxy(shear[0], shear[1]);
+            sh[q] = DVec2::from_array(s0);
+            sh[q + 1] = DVec2::from_array(s1);
+            let [f0, f1] = unxy(f.on_b[0], f.on_b[1]);
+            fo[q] = DVec2::from_array(f0);
+            fo[q + 1] = DVec2::from_array(f1);
+            let [t0, t1] = unxy(f.torque_a, f.torque_b);
+            to[q] = t0;
+            to[q + 1] = t1;
+            let o = f.overlap.to_array();
+            ov[q] = o[0];
+            ov[q + 1] = o[1];
+            let (d, r) = (f.damping_j.to_array(), f.friction_j.to_array());
+            damp += d[0];
+            damp += d[1];
+            fric += r[0];
+            fric += r[1];
+            q += 2;
+        }
+        if q < n {
+            let (i, j) = (ci[q] as usize, cj[q] as usize);
+            let f = linear_pair(law_of(i, j), &body(i), &body(j), &mut sh[q], self.dt);
+            fo[q] = f.on_b;
+            to[q] = [f.torque_a, f.torque_b];
+            ov[q] = f.overlap;
+            damp += f.damping_j;
+            fric += f.friction_j;
+        }
+        (damp, fric)
     }
 
     /// The same code compiled for AVX2 (four f64 lanes per register). No FMA: the results are
@@ -968,7 +1105,10 @@ mod tests {
             shear_stiffness_n_m: 0.4 * kn,
             friction: 0.5,
         };
-        for materials in [vec![mat(1e7)], vec![mat(1e7), mat(3e7)]] {
+        let kernels = PairKernelIsa::ALL.into_iter().filter(|k| k.supported());
+        for (kernel, materials) in
+            kernels.flat_map(|k| [(k, vec![mat(1e7)]), (k, vec![mat(1e7), mat(3e7)])])
+        {
             let n_mat = materials.len();
             let mut s = State::new(materials);
             s.gravity_m_s2 = DVec2::ZERO;
@@ -995,7 +1135,9 @@ mod tests {
                     2650.0,
                 );
             }
-            let mut stage = LinearContact::new(LinearContactParams::default());
+            let mut stage = LinearContact::new(LinearContactParams::default())
+                .with_kernel(kernel)
+                .unwrap();
             stage.setup(&mut s).unwrap();
             for step in 0..2 {
                 let before = s.contacts.clone();
@@ -1027,7 +1169,10 @@ mod tests {
                     let law = stage.law(p.material[i], p.material[j]);
                     let f = linear_pair(law, &body(i), &body(j), &mut h, s.clock.dt_s);
                     touching += (f.overlap > 0.0) as usize;
-                    assert_eq!(c.force_on_j_n[k], f.on_b, "pair {k} force, step {step}");
+                    assert_eq!(
+                        c.force_on_j_n[k], f.on_b,
+                        "{kernel:?}: pair {k}, step {step}"
+                    );
                     assert_eq!(c.torque_n_m[k], [f.torque_a, f.torque_b], "pair {k} torque");
                     assert_eq!(
                         c.overlap_m[k].to_bits(),

@@ -35,6 +35,7 @@
 mod contact;
 mod integrate;
 pub mod law;
+pub mod law_x2;
 pub mod neighbors;
 pub mod simd;
 pub mod workload;

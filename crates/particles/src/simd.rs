@@ -1,45 +1,125 @@
-//! AVX-512 helpers of the pair kernels (the contact kernel here, the bond kernel in
-//! `hfdem-bonds`). They move values without arithmetic, so the kernels keep the bits of their
-//! portable builds.
+//! The choice of pair-kernel form ([`pair_kernel_isa`]) and the AVX-512 helpers of the lane
+//! kernels (the contact kernel here, the bond kernel in `hfdem-bonds`). The helpers move values
+//! without arithmetic, so the kernels keep the bits of their portable builds.
 
-/// The instruction set the pair kernels (contact here, bonds in `hfdem-bonds`) run with on
-/// this CPU. Both kernels dispatch on this one decision, so a benchmark that names it names what
-/// ran. The results are the same bits on every path; only the speed differs.
+/// The form the pair kernels (contact here, bonds in `hfdem-bonds`) run in on this CPU. Both
+/// kernels dispatch on this one decision, so a benchmark that names it names what ran. The
+/// results are the same bits on every path; only the speed differs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum PairKernelIsa {
-    /// AVX-512F: gathers in, permutes out. The CPU has been checked to support it.
+    /// The lane kernels compiled for AVX-512F: gathers in, permutes out. The CPU has been
+    /// checked to support it.
     Avx512f,
-    /// AVX2: the same lane code, filled lane by lane. The CPU has been checked to support it.
+    /// The lane kernels compiled for AVX2, filled lane by lane. The CPU has been checked to
+    /// support it.
     Avx2,
-    /// The portable build.
+    /// The two-lane kernels (`law_x2`, [`wide::f64x2`]: SSE2 on x86_64, NEON on aarch64),
+    /// which load the bodies straight into registers. The default without AVX-512: on the
+    /// benchmark machine (AMD Zen 1) it is 1.2-1.3 times faster than `Avx2`.
+    X2,
+    /// The lane kernels, portable build.
     Portable,
 }
 
 impl PairKernelIsa {
-    /// `"avx512f"`, `"avx2"` or `"portable"`.
+    /// `"avx512f"`, `"avx2"`, `"x2"` or `"portable"`.
     pub fn name(self) -> &'static str {
         match self {
             Self::Avx512f => "avx512f",
             Self::Avx2 => "avx2",
+            Self::X2 => "x2",
             Self::Portable => "portable",
+        }
+    }
+
+    /// Every form.
+    pub const ALL: [Self; 4] = [Self::Avx512f, Self::Avx2, Self::X2, Self::Portable];
+
+    /// `Ok(self)` when this CPU can run the form.
+    pub fn check(self) -> Result<Self, UnsupportedKernel> {
+        if self.supported() {
+            Ok(self)
+        } else {
+            Err(UnsupportedKernel(self))
+        }
+    }
+
+    /// Whether this CPU can run the form.
+    pub fn supported(self) -> bool {
+        match self {
+            #[cfg(target_arch = "x86_64")]
+            Self::Avx512f => std::arch::is_x86_feature_detected!("avx512f"),
+            #[cfg(target_arch = "x86_64")]
+            Self::Avx2 => std::arch::is_x86_feature_detected!("avx2"),
+            #[cfg(not(target_arch = "x86_64"))]
+            Self::Avx512f | Self::Avx2 => false,
+            Self::X2 | Self::Portable => true,
         }
     }
 }
 
-/// The widest instruction set of [`PairKernelIsa`] this CPU supports (detected at run time;
-/// the detection is cached by the standard library).
+/// A pair-kernel form this CPU cannot run was asked for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct UnsupportedKernel(pub PairKernelIsa);
+
+impl std::fmt::Display for UnsupportedKernel {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "this CPU cannot run the {} pair kernels (it can run: {})",
+            self.0.name(),
+            PairKernelIsa::ALL
+                .iter()
+                .filter(|k| k.supported())
+                .map(|k| k.name())
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    }
+}
+
+impl std::error::Error for UnsupportedKernel {}
+
+/// Environment variable that picks the pair-kernel form (`avx512f`, `avx2`, `x2` or
+/// `portable`) in place of the detected one, for benchmarks; a form this CPU cannot run, or an
+/// unknown name, is reported on stderr and ignored.
+pub const PAIR_KERNEL_ENV: &str = "HFDEM_PAIR_KERNEL";
+
+/// The pair-kernel form of this process: [`PAIR_KERNEL_ENV`] when it names a form this CPU
+/// runs, else AVX-512F when the CPU has it, else [`PairKernelIsa::X2`]. Decided once.
 #[inline]
 pub fn pair_kernel_isa() -> PairKernelIsa {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            return PairKernelIsa::Avx512f;
+    static ISA: std::sync::OnceLock<PairKernelIsa> = std::sync::OnceLock::new();
+    *ISA.get_or_init(|| {
+        let detected = if PairKernelIsa::Avx512f.supported() {
+            PairKernelIsa::Avx512f
+        } else {
+            PairKernelIsa::X2
+        };
+        let Some(asked) = std::env::var_os(PAIR_KERNEL_ENV) else {
+            return detected;
+        };
+        let asked = asked.to_string_lossy();
+        match PairKernelIsa::ALL.into_iter().find(|k| k.name() == asked) {
+            Some(k) if k.supported() => k,
+            Some(k) => {
+                eprintln!(
+                    "{PAIR_KERNEL_ENV}={asked}: this CPU cannot run the {} pair kernels; using {}",
+                    k.name(),
+                    detected.name()
+                );
+                detected
+            }
+            None => {
+                eprintln!(
+                    "{PAIR_KERNEL_ENV}={asked}: not a pair-kernel form (valid: avx512f, avx2, \
+                     x2, portable); using {}",
+                    detected.name()
+                );
+                detected
+            }
         }
-        if std::arch::is_x86_feature_detected!("avx2") {
-            return PairKernelIsa::Avx2;
-        }
-    }
-    PairKernelIsa::Portable
+    })
 }
 
 /// Writes `(x[l], y[l])` to `dst[2 l]`, `dst[2 l + 1]` for every lane `l`: the interleaved
