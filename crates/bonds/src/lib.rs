@@ -9,6 +9,7 @@
 //! |---|---|---|---|
 //! | [`ParallelBonds`] | stage, phase Force | incremental parallel-bond force and moment, tensile and shear failure | Potyondy & Cundall 2004 (2D, `t = 1 m`); [`law`] |
 //! | [`law::parallel_bond`] | pure pair function | the whole bond law for one pair and one step | as above |
+//! | [`law::parallel_bond_lanes`], [`law_x2::parallel_bond_x2`] | vector forms | the same law, bit for bit, on 16 bonds through arrays / on 2 bonds in registers | as above |
 //! | [`install_bonds`] | set-up | bond every pair with surface gap `<=` a tolerance, seeded strength spread | PFC genesis, last step |
 //! | [`CrackMonitor`] | stage, phase Monitor | new cracks to `/events` of the recording and to a CSV file | — |
 //! | [`specimen::HexBlock`] | set-up | a hexagonal block of equal touching disks (tests, benchmarks) | — |

@@ -11,11 +11,13 @@
 //! in tasks of [`CHUNK`] particles (the bonds whose first particle is in the task), then each
 //! particle sums its bonds in increasing bond order (in its own task while the slots are in the
 //! cache, when all its bonds are there; in a second pass otherwise); breaks are collected per
-//! task and applied in bond order. The bits never depend on the number
-//! of threads. Within a chunk the bonds go [`LANES`] at a time through
-//! [`crate::law::parallel_bond_lanes`] (the bond constants and loads read in place, the two
-//! bodies gathered), in an AVX2 or AVX-512 build chosen at run time; no fused multiply-add, so
-//! every lane gives the bits of the scalar [`crate::law::parallel_bond`].
+//! task and applied in bond order. The bits never depend on the number of threads. Within a
+//! chunk the bonds go through the kernel form of [`hfdem_particles::simd::pair_kernel_isa`]
+//! (or [`ParallelBonds::with_kernel`]): two at a time through
+//! [`crate::law_x2::parallel_bond_x2`] (the default without AVX-512), or [`LANES`] at a time
+//! through [`crate::law::parallel_bond_lanes`] (the bond constants and loads read in place, the
+//! two bodies gathered) in an AVX-512, AVX2 or portable build; no fused multiply-add, so every
+//! lane gives the bits of the scalar [`crate::law::parallel_bond`].
 
 use crate::law::{
     geometry, parallel_bond_lanes, stresses, BodyLanes, BondBody, BondLanesOut, BondLoad,

@@ -11,7 +11,9 @@
 //! Broad phase ([`neighbors`]): an O(N) cell grid builds a Verlet list with a skin, rebuilt only
 //! when a particle has moved more than half the skin. Walls are segments or parry2d polylines
 //! (queried through the polyline's BVH). The pure pair function [`law::linear_pair`] is the whole
-//! contact law, shared by particle-particle and particle-wall contacts.
+//! contact law, shared by particle-particle and particle-wall contacts; [`law::linear_pair_lanes`]
+//! and [`law_x2::linear_pair_x2`] are its vector forms (the same bits), chosen by
+//! [`simd::pair_kernel_isa`].
 //!
 //! Reads and writes in the shared [`hfdem_core::State`]: see each stage's docs. In short, the
 //! contact stage owns `state.contacts` and accumulates forces; the integrator owns kinematics.
