@@ -256,7 +256,74 @@ struct BondView<'a> {
     kernel: PairKernelIsa,
 }
 
+/// The arrays of one chunk's bonds and of the particles, each group as slices of one length
+/// (so that indexing is checked once per body and once per bond).
+#[derive(Clone, Copy)]
+struct ChunkView<'a> {
+    pos: &'a [DVec2],
+    vel: &'a [DVec2],
+    spin: &'a [f64],
+    rad: &'a [f64],
+    bi: &'a [u32],
+    bj: &'a [u32],
+    intact: &'a [bool],
+    brad: &'a [f64],
+    bkn: &'a [f64],
+    bks: &'a [f64],
+    bsc: &'a [f64],
+    btc: &'a [f64],
+    bbeta: &'a [f64],
+}
+
+impl ChunkView<'_> {
+    /// The kinematics of particle `q`.
+    #[inline(always)]
+    fn body(&self, q: usize) -> BondBody {
+        BondBody {
+            x: self.pos[q],
+            v: self.vel[q],
+            w: self.spin[q],
+            r: self.rad[q],
+        }
+    }
+
+    /// The constants of the chunk's bond `q`.
+    #[inline(always)]
+    fn props(&self, q: usize) -> BondProps {
+        BondProps {
+            radius_m: self.brad[q],
+            normal_stiffness_pa_m: self.bkn[q],
+            shear_stiffness_pa_m: self.bks[q],
+            tensile_strength_pa: self.bsc[q],
+            shear_strength_pa: self.btc[q],
+            moment_contribution: self.bbeta[q],
+        }
+    }
+}
+
 impl BondView<'_> {
+    /// The view of the `len` bonds from `base`.
+    #[inline(always)]
+    fn chunk(&self, base: usize, len: usize) -> ChunkView<'_> {
+        let np = self.pos.len();
+        let r = base..base + len;
+        ChunkView {
+            pos: &self.pos[..np],
+            vel: &self.vel[..np],
+            spin: &self.spin[..np],
+            rad: &self.rad[..np],
+            bi: &self.bi[r.clone()],
+            bj: &self.bj[r.clone()],
+            intact: &self.intact[r.clone()],
+            brad: &self.brad[r.clone()],
+            bkn: &self.bkn[r.clone()],
+            bks: &self.bks[r.clone()],
+            bsc: &self.bsc[r.clone()],
+            btc: &self.btc[r.clone()],
+            bbeta: &self.bbeta[r],
+        }
+    }
+
     /// Evaluates the intact bonds of one chunk into its slots ([`LANES`] at a time); returns
     /// the failures in bond order.
     fn run(&self, s: &mut Slots<'_>) -> Vec<Failure> {
@@ -278,46 +345,18 @@ impl BondView<'_> {
     fn run_x2(&self, s: &mut Slots<'_>) -> Vec<Failure> {
         let mut failed = Vec::new();
         let len = s.normal.len();
-        let np = self.pos.len();
-        let (pos, vel, spin, rad) = (
-            &self.pos[..np],
-            &self.vel[..np],
-            &self.spin[..np],
-            &self.rad[..np],
-        );
-        let body = |q: usize| BondBody {
-            x: pos[q],
-            v: vel[q],
-            w: spin[q],
-            r: rad[q],
-        };
-        // this chunk's bonds, as slices of one length
-        let r = s.base..s.base + len;
-        let (bi, bj, intact) = (
-            &self.bi[r.clone()],
-            &self.bj[r.clone()],
-            &self.intact[r.clone()],
-        );
-        let (brad, bkn, bks) = (
-            &self.brad[r.clone()],
-            &self.bkn[r.clone()],
-            &self.bks[r.clone()],
-        );
-        let (bsc, btc, bbeta) = (&self.bsc[r.clone()], &self.btc[r.clone()], &self.bbeta[r]);
+        let c = self.chunk(s.base, len);
+        let (pos, vel, spin, rad) = (c.pos, c.vel, c.spin, c.rad);
+        let body = |q: usize| c.body(q);
+        let (bi, bj, intact) = (c.bi, c.bj, c.intact);
+        let (brad, bkn, bks, bsc, btc, bbeta) = (c.brad, c.bkn, c.bks, c.bsc, c.btc, c.bbeta);
         let (normal, shear, moment) = (
             &mut s.normal[..len],
             &mut s.shear[..len],
             &mut s.moment[..len],
         );
         let (force, torque) = (&mut s.force[..len], &mut s.torque[..len]);
-        let props = |q: usize| BondProps {
-            radius_m: brad[q],
-            normal_stiffness_pa_m: bkn[q],
-            shear_stiffness_pa_m: bks[q],
-            tensile_strength_pa: bsc[q],
-            shear_strength_pa: btc[q],
-            moment_contribution: bbeta[q],
-        };
+        let props = |q: usize| c.props(q);
         let mut q = 0;
         while q < len {
             let q1 = (q + 1).min(len - 1);
@@ -433,40 +472,12 @@ impl BondView<'_> {
     fn run_generic<const GATHER: bool>(&self, s: &mut Slots<'_>) -> Vec<Failure> {
         let mut failed = Vec::new();
         let len = s.normal.len();
-        let np = self.pos.len();
-        let (pos, vel, spin, rad) = (
-            &self.pos[..np],
-            &self.vel[..np],
-            &self.spin[..np],
-            &self.rad[..np],
-        );
-        let body = |q: usize| BondBody {
-            x: pos[q],
-            v: vel[q],
-            w: spin[q],
-            r: rad[q],
-        };
-        // this chunk's bonds, as slices of one length
-        let r = s.base..s.base + len;
-        let (bi, bj, intact) = (
-            &self.bi[r.clone()],
-            &self.bj[r.clone()],
-            &self.intact[r.clone()],
-        );
-        let (brad, bkn, bks) = (
-            &self.brad[r.clone()],
-            &self.bkn[r.clone()],
-            &self.bks[r.clone()],
-        );
-        let (bsc, btc, bbeta) = (&self.bsc[r.clone()], &self.btc[r.clone()], &self.bbeta[r]);
-        let props = |q: usize| BondProps {
-            radius_m: brad[q],
-            normal_stiffness_pa_m: bkn[q],
-            shear_stiffness_pa_m: bks[q],
-            tensile_strength_pa: bsc[q],
-            shear_strength_pa: btc[q],
-            moment_contribution: bbeta[q],
-        };
+        let c = self.chunk(s.base, len);
+        let (pos, vel, spin, rad, np) = (c.pos, c.vel, c.spin, c.rad, c.pos.len());
+        let body = |q: usize| c.body(q);
+        let (bi, bj, intact) = (c.bi, c.bj, c.intact);
+        let (brad, bkn, bks, bsc, btc, bbeta) = (c.brad, c.bkn, c.bks, c.bsc, c.btc, c.bbeta);
+        let props = |q: usize| c.props(q);
         let mut lanes = BodyLanes::default();
         let mut out = BondLanesOut::default();
         // padded copies for a short last block

@@ -524,6 +524,34 @@ struct BodyView<'a> {
     mat: &'a [u16],
 }
 
+impl<'a> BodyView<'a> {
+    /// The same arrays as slices of one length, so that indexing them is checked once per body.
+    #[inline(always)]
+    fn even(&self) -> BodyView<'a> {
+        let np = self.pos.len();
+        BodyView {
+            pos: &self.pos[..np],
+            vel: &self.vel[..np],
+            spin: &self.spin[..np],
+            rad: &self.rad[..np],
+            inv_m: &self.inv_m[..np],
+            mat: &self.mat[..np],
+        }
+    }
+
+    /// The kinematics of particle `i`.
+    #[inline(always)]
+    fn body(&self, i: usize) -> Body {
+        Body {
+            x: self.pos[i],
+            v: self.vel[i],
+            w: self.spin[i],
+            r: self.rad[i],
+            inv_m: self.inv_m[i],
+        }
+    }
+}
+
 struct PairChunk<'a> {
     /// The form to run in (checked against the CPU when it was set).
     kernel: PairKernelIsa,
@@ -595,22 +623,9 @@ impl PairChunk<'_> {
         let n = sh.len();
         let (fo, to, ov) = (&mut fo[..n], &mut to[..n], &mut ov[..n]);
         let (ci, cj) = (&self.ci[..n], &self.cj[..n]);
-        let np = v.pos.len();
-        let (pos, vel, spin, rad, inv_m, mat) = (
-            &v.pos[..np],
-            &v.vel[..np],
-            &v.spin[..np],
-            &v.rad[..np],
-            &v.inv_m[..np],
-            &v.mat[..np],
-        );
-        let body = |i: usize| Body {
-            x: pos[i],
-            v: vel[i],
-            w: spin[i],
-            r: rad[i],
-            inv_m: inv_m[i],
-        };
+        let v = v.even();
+        let (pos, vel, spin, rad, inv_m, mat) = (v.pos, v.vel, v.spin, v.rad, v.inv_m, v.mat);
+        let body = |i: usize| v.body(i);
         let law_of = |i: usize, j: usize| match self.uniform_law {
             Some(k) => &self.laws[k],
             None => &self.laws[mat[i] as usize * self.n_mat + mat[j] as usize],
@@ -720,23 +735,10 @@ impl PairChunk<'_> {
         let n = sh.len();
         let (fo, to, ov) = (&mut fo[..n], &mut to[..n], &mut ov[..n]);
         let (ci, cj) = (&self.ci[..n], &self.cj[..n]);
-        // Slices of one length, so that the indexing below is checked once per pair.
-        let np = v.pos.len();
-        let (pos, vel, spin, rad, inv_m, mat) = (
-            &v.pos[..np],
-            &v.vel[..np],
-            &v.spin[..np],
-            &v.rad[..np],
-            &v.inv_m[..np],
-            &v.mat[..np],
-        );
-        let body = |i: usize| Body {
-            x: pos[i],
-            v: vel[i],
-            w: spin[i],
-            r: rad[i],
-            inv_m: inv_m[i],
-        };
+        let v = v.even();
+        let (np, pos, vel, spin, rad, inv_m, mat) =
+            (v.pos.len(), v.pos, v.vel, v.spin, v.rad, v.inv_m, v.mat);
+        let body = |i: usize| v.body(i);
         let one_law = self.uniform_law.is_some();
         let (mut damp, mut fric) = (0.0, 0.0);
         let mut lanes = PairLanes::default();
@@ -772,7 +774,7 @@ impl PairChunk<'_> {
                 let shear: &[DVec2; LANES] = (&sh[r]).try_into().expect("a full block");
                 // SAFETY: only instantiated with SIMD in the AVX-512F build (CPU checked); the
                 // function checks every index against the particle count.
-                unsafe { gather_pairs_avx512(&mut lanes, i, j, shear, v) };
+                unsafe { gather_pairs_avx512(&mut lanes, i, j, shear, &v) };
                 true
             };
             #[cfg(not(target_arch = "x86_64"))]

@@ -465,6 +465,40 @@ pub fn linear_pair_lanes(p: &mut PairLanes, dt: f64, o: &mut PairLanesOut) {
     }
 }
 
+/// A random pair for the tests of the vector forms: touching, separated or slipping, with a
+/// fresh or an old shear history; every 97th round coincident centres, every 53rd a zero radius
+/// (a wall point), sometimes infinite masses.
+#[cfg(test)]
+pub(crate) fn random_pair(rnd: &mut impl FnMut() -> f64, round: usize) -> (Body, Body, DVec2) {
+    let a = Body {
+        x: DVec2::new(rnd() * 1e-3, rnd() * 1e-3),
+        v: DVec2::new(rnd() - 0.5, rnd() - 0.5) * 10f64.powf(rnd() * 4.0 - 3.0),
+        w: (rnd() - 0.5) * 100.0,
+        r: 5e-4 + rnd() * 5e-4,
+        inv_m: if rnd() < 0.1 { 0.0 } else { 1e5 + rnd() * 1e5 },
+    };
+    let dir = DVec2::from_angle(rnd() * 7.0);
+    let r = 5e-4 + rnd() * 5e-4;
+    let gap = (rnd() - 0.7) * 1e-4;
+    let b = Body {
+        x: if round % 97 == 0 {
+            a.x
+        } else {
+            a.x + dir * (a.r + r + gap)
+        },
+        v: DVec2::new(rnd() - 0.5, rnd() - 0.5) * 10f64.powf(rnd() * 4.0 - 3.0),
+        w: (rnd() - 0.5) * 100.0,
+        r: if round % 53 == 0 { 0.0 } else { r },
+        inv_m: if rnd() < 0.05 { 0.0 } else { 1e5 + rnd() * 1e5 },
+    };
+    let hist = if rnd() < 0.2 {
+        DVec2::ZERO
+    } else {
+        DVec2::from_angle(rnd() * 7.0) * rnd() * 1e-2
+    };
+    (a, b, hist)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -538,32 +572,7 @@ mod tests {
             let mut lanes = PairLanes::default();
             let mut cases = vec![];
             for l in 0..LANES {
-                let a = Body {
-                    x: DVec2::new(rnd() * 1e-3, rnd() * 1e-3),
-                    v: DVec2::new(rnd() - 0.5, rnd() - 0.5) * 10f64.powf(rnd() * 4.0 - 3.0),
-                    w: (rnd() - 0.5) * 100.0,
-                    r: 5e-4 + rnd() * 5e-4,
-                    inv_m: if rnd() < 0.1 { 0.0 } else { 1e5 + rnd() * 1e5 },
-                };
-                let dir = DVec2::from_angle(rnd() * 7.0);
-                let r = 5e-4 + rnd() * 5e-4;
-                let gap = (rnd() - 0.7) * 1e-4;
-                let b = Body {
-                    x: if round % 97 == 0 {
-                        a.x
-                    } else {
-                        a.x + dir * (a.r + r + gap)
-                    },
-                    v: DVec2::new(rnd() - 0.5, rnd() - 0.5) * 10f64.powf(rnd() * 4.0 - 3.0),
-                    w: (rnd() - 0.5) * 100.0,
-                    r: if round % 53 == 0 { 0.0 } else { r },
-                    inv_m: 1e5 + rnd() * 1e5,
-                };
-                let hist = if rnd() < 0.2 {
-                    DVec2::ZERO
-                } else {
-                    DVec2::from_angle(rnd() * 7.0) * rnd() * 1e-2
-                };
+                let (a, b, hist) = random_pair(&mut rnd, round);
                 let lw = laws[(rnd() * 2.0) as usize];
                 lanes.set(l, &a, &b, &lw, hist);
                 cases.push((a, b, lw, hist));

@@ -254,35 +254,7 @@ mod tests {
         let undamped = MixedLaw::new(&m, &m, 0.0, 0.0);
         let mut checked = [0usize; 4];
         for round in 0..10000 {
-            let mut case = || {
-                let a = Body {
-                    x: DVec2::new(rnd() * 1e-3, rnd() * 1e-3),
-                    v: DVec2::new(rnd() - 0.5, rnd() - 0.5) * 10f64.powf(rnd() * 4.0 - 3.0),
-                    w: (rnd() - 0.5) * 100.0,
-                    r: 5e-4 + rnd() * 5e-4,
-                    inv_m: if rnd() < 0.1 { 0.0 } else { 1e5 + rnd() * 1e5 },
-                };
-                let dir = DVec2::from_angle(rnd() * 7.0);
-                let r = 5e-4 + rnd() * 5e-4;
-                let gap = (rnd() - 0.7) * 1e-4;
-                let b = Body {
-                    x: if round % 97 == 0 {
-                        a.x
-                    } else {
-                        a.x + dir * (a.r + r + gap)
-                    },
-                    v: DVec2::new(rnd() - 0.5, rnd() - 0.5) * 10f64.powf(rnd() * 4.0 - 3.0),
-                    w: (rnd() - 0.5) * 100.0,
-                    r: if round % 53 == 0 { 0.0 } else { r },
-                    inv_m: if rnd() < 0.05 { 0.0 } else { 1e5 + rnd() * 1e5 },
-                };
-                let hist = if rnd() < 0.2 {
-                    DVec2::ZERO
-                } else {
-                    DVec2::from_angle(rnd() * 7.0) * rnd() * 1e-2
-                };
-                (a, b, hist)
-            };
+            let mut case = || crate::law::random_pair(&mut rnd, round);
             let cases: [_; W] = std::array::from_fn(|_| case());
             let dt = 1e-6 * (1.0 + rnd());
             let laws = match round % 3 {
