@@ -287,6 +287,21 @@ impl ChunkView<'_> {
         }
     }
 
+    /// Software prefetch of the bodies `js` (a hint: no effect on results; nothing without
+    /// [`PREFETCH_BODIES`]).
+    #[inline(always)]
+    fn prefetch_bodies(&self, js: &[u32]) {
+        if PREFETCH_BODIES {
+            for &j in js {
+                let j = j as usize;
+                prefetch(self.pos, j);
+                prefetch(self.vel, j);
+                prefetch(self.spin, j);
+                prefetch(self.rad, j);
+            }
+        }
+    }
+
     /// The constants of the chunk's bond `q`.
     #[inline(always)]
     fn props(&self, q: usize) -> BondProps {
@@ -346,7 +361,6 @@ impl BondView<'_> {
         let mut failed = Vec::new();
         let len = s.normal.len();
         let c = self.chunk(s.base, len);
-        let (pos, vel, spin, rad) = (c.pos, c.vel, c.spin, c.rad);
         let body = |q: usize| c.body(q);
         let (bi, bj, intact) = (c.bi, c.bj, c.intact);
         let (brad, bkn, bks, bsc, btc, bbeta) = (c.brad, c.bkn, c.bks, c.bsc, c.btc, c.bbeta);
@@ -366,17 +380,9 @@ impl BondView<'_> {
                 q += 2;
                 continue;
             }
-            if PREFETCH_BODIES {
-                let ahead = q + 4 * LANES;
-                if ahead + 2 <= len {
-                    for &j in &bj[ahead..ahead + 2] {
-                        let j = j as usize;
-                        prefetch(pos, j);
-                        prefetch(vel, j);
-                        prefetch(spin, j);
-                        prefetch(rad, j);
-                    }
-                }
+            let ahead = q + 4 * LANES;
+            if ahead + 2 <= len {
+                c.prefetch_bodies(&bj[ahead..ahead + 2]);
             }
             let (i0, j0, i1, j1) = (
                 bi[q] as usize,
@@ -511,17 +517,9 @@ impl BondView<'_> {
             }
             // Prefetch the second particles of the bonds four blocks ahead (the leading edge of
             // the sweep: the first particles and most second ones are already in the cache).
-            if PREFETCH_BODIES {
-                let ahead = q0 + 4 * LANES;
-                if ahead < len {
-                    for &j in &bj[ahead..(ahead + LANES).min(len)] {
-                        let j = j as usize;
-                        prefetch(pos, j);
-                        prefetch(vel, j);
-                        prefetch(spin, j);
-                        prefetch(rad, j);
-                    }
-                }
+            let ahead = q0 + 4 * LANES;
+            if ahead < len {
+                c.prefetch_bodies(&bj[ahead..(ahead + LANES).min(len)]);
             }
             if !intact[block.clone()].iter().any(|&b| b) {
                 q0 += cnt;

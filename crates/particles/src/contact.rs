@@ -539,6 +539,25 @@ impl<'a> BodyView<'a> {
         }
     }
 
+    /// Software prefetch of the bodies `js` (a hint: no effect on results; nothing without
+    /// [`PREFETCH`] or off x86_64).
+    #[inline(always)]
+    fn prefetch_bodies(&self, js: &[u32]) {
+        #[cfg(target_arch = "x86_64")]
+        if PREFETCH {
+            for &j in js {
+                let j = j as usize;
+                prefetch(self.pos, j);
+                prefetch(self.vel, j);
+                prefetch(self.spin, j);
+                prefetch(self.rad, j);
+                prefetch(self.inv_m, j);
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = js;
+    }
+
     /// The kinematics of particle `i`.
     #[inline(always)]
     fn body(&self, i: usize) -> Body {
@@ -624,7 +643,7 @@ impl PairChunk<'_> {
         let (fo, to, ov) = (&mut fo[..n], &mut to[..n], &mut ov[..n]);
         let (ci, cj) = (&self.ci[..n], &self.cj[..n]);
         let v = v.even();
-        let (pos, vel, spin, rad, inv_m, mat) = (v.pos, v.vel, v.spin, v.rad, v.inv_m, v.mat);
+        let mat = v.mat;
         let body = |i: usize| v.body(i);
         let law_of = |i: usize, j: usize| match self.uniform_law {
             Some(k) => &self.laws[k],
@@ -634,18 +653,9 @@ impl PairChunk<'_> {
         let (mut damp, mut fric) = (0.0, 0.0);
         let mut q = 0;
         while q + 2 <= n {
-            #[cfg(target_arch = "x86_64")]
-            if PREFETCH {
-                let ahead = q + 4 * LANES;
-                if ahead + 2 <= n {
-                    for &j in &cj[ahead..ahead + 2] {
-                        prefetch(pos, j as usize);
-                        prefetch(vel, j as usize);
-                        prefetch(spin, j as usize);
-                        prefetch(rad, j as usize);
-                        prefetch(inv_m, j as usize);
-                    }
-                }
+            let ahead = q + 4 * LANES;
+            if ahead + 2 <= n {
+                v.prefetch_bodies(&cj[ahead..ahead + 2]);
             }
             let (i0, j0, i1, j1) = (
                 ci[q] as usize,
@@ -736,8 +746,7 @@ impl PairChunk<'_> {
         let (fo, to, ov) = (&mut fo[..n], &mut to[..n], &mut ov[..n]);
         let (ci, cj) = (&self.ci[..n], &self.cj[..n]);
         let v = v.even();
-        let (np, pos, vel, spin, rad, inv_m, mat) =
-            (v.pos.len(), v.pos, v.vel, v.spin, v.rad, v.inv_m, v.mat);
+        let (np, mat) = (v.pos.len(), v.mat);
         let body = |i: usize| v.body(i);
         let one_law = self.uniform_law.is_some();
         let (mut damp, mut fric) = (0.0, 0.0);
@@ -751,18 +760,9 @@ impl PairChunk<'_> {
             let len = LANES.min(n - start);
             // Prefetch the second particles four blocks ahead (the leading edge of the
             // sweep: the first particles and most second ones are already in the cache).
-            #[cfg(target_arch = "x86_64")]
-            if PREFETCH {
-                let ahead = start + 4 * LANES;
-                if ahead < n {
-                    for &j in &cj[ahead..(ahead + LANES).min(n)] {
-                        prefetch(pos, j as usize);
-                        prefetch(vel, j as usize);
-                        prefetch(spin, j as usize);
-                        prefetch(rad, j as usize);
-                        prefetch(inv_m, j as usize);
-                    }
-                }
+            let ahead = start + 4 * LANES;
+            if ahead < n {
+                v.prefetch_bodies(&cj[ahead..(ahead + LANES).min(n)]);
             }
             #[cfg(target_arch = "x86_64")]
             let gathered = SIMD && len == LANES && np < (1 << 30) && {
