@@ -7,8 +7,7 @@
 //! stores, about 45 per pair, cost more than the arithmetic. Here the two bodies of a pair are
 //! loaded straight into registers (a `DVec2` is one 128-bit load; two of them transpose into an
 //! x and a y vector) and only the results are stored. (Four lanes, as two such halves, were
-//! tried: the live values then no longer fit the sixteen vector registers, and the kernel ran
-//! 1.5 times slower.)
+//! tried and were no faster.)
 //!
 //! Every lane performs exactly the floating-point operations of `linear_pair`, in its order, and
 //! selects where it branches, so the bits are those of the scalar law (the unit test checks

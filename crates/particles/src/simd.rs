@@ -15,7 +15,7 @@ pub enum PairKernelIsa {
     Avx2,
     /// The two-lane kernels (`law_x2`, [`wide::f64x2`]: SSE2 on x86_64, NEON on aarch64),
     /// which load the bodies straight into registers. The default without AVX-512: on the
-    /// benchmark machine (AMD Zen 1) it is 1.2-1.3 times faster than `Avx2`.
+    /// benchmark machine (AMD Zen 1) it is 1.17 (bonded) to 1.35 (dry) times faster than `Avx2`.
     X2,
     /// The lane kernels, portable build.
     Portable,
