@@ -616,12 +616,10 @@ impl PairChunk<'_> {
         to: &mut [[f64; 2]],
         ov: &mut [f64],
     ) -> (f64, f64) {
+        // With one particle law, the wall laws (other materials) do not matter here.
         let undamped = match self.uniform_law {
-            Some(k) => LawX2::splat(&self.laws[k]).undamped(),
-            None => self
-                .laws
-                .iter()
-                .all(|l| l.cn_per_sqrt_mass == 0.0 && l.cs_per_sqrt_mass == 0.0),
+            Some(k) => self.laws[k].undamped(),
+            None => self.laws.iter().all(MixedLaw::undamped),
         };
         if undamped {
             self.run_x2_with::<false>(sh, fo, to, ov)

@@ -31,6 +31,12 @@ pub struct MixedLaw {
 }
 
 impl MixedLaw {
+    /// True when the law has no dashpot (`cn = cs = 0`): the bonded rock's contacts, damped
+    /// locally instead.
+    pub fn undamped(&self) -> bool {
+        self.cn_per_sqrt_mass == 0.0 && self.cs_per_sqrt_mass == 0.0
+    }
+
     /// Mixes two materials' stiffnesses in series and takes the smaller friction.
     pub fn new(
         a: &hfdem_core::Material,
@@ -481,14 +487,14 @@ pub(crate) fn random_pair(rnd: &mut impl FnMut() -> f64, round: usize) -> (Body,
     let r = 5e-4 + rnd() * 5e-4;
     let gap = (rnd() - 0.7) * 1e-4;
     let b = Body {
-        x: if round % 97 == 0 {
+        x: if round.is_multiple_of(97) {
             a.x
         } else {
             a.x + dir * (a.r + r + gap)
         },
         v: DVec2::new(rnd() - 0.5, rnd() - 0.5) * 10f64.powf(rnd() * 4.0 - 3.0),
         w: (rnd() - 0.5) * 100.0,
-        r: if round % 53 == 0 { 0.0 } else { r },
+        r: if round.is_multiple_of(53) { 0.0 } else { r },
         inv_m: if rnd() < 0.05 { 0.0 } else { 1e5 + rnd() * 1e5 },
     };
     let hist = if rnd() < 0.2 {

@@ -109,12 +109,6 @@ impl LawX2 {
     pub fn splat(m: &MixedLaw) -> Self {
         Self::new(m, m)
     }
-
-    /// True when no lane has a dashpot (`cn = cs = 0`).
-    pub fn undamped(&self) -> bool {
-        let z = Fx::ZERO;
-        (self.cn.simd_eq(z) & self.cs.simd_eq(z)).all()
-    }
 }
 
 /// What [`linear_pair_x2`] gives per lane (the fields of [`crate::law::PairForce`]).
@@ -137,7 +131,7 @@ pub struct PairForceX2 {
 /// [`crate::law::linear_pair`] for two pairs; `shear` (x and y) is the history, updated in
 /// place.
 ///
-/// `DAMPED = false` may be used only when all lanes have `cn = cs = 0` ([`LawX2::undamped`]).
+/// `DAMPED = false` may be used only when all lanes have `cn = cs = 0` ([`MixedLaw::undamped`]).
 /// It then skips the effective mass `sqrt(m*)`, which only multiplies the zero dashpot
 /// constants: `(-0 * s) * vn` and `0 * s` have the same bits for every finite `s >= 0`, so the
 /// results are those of the damped form whenever `m*` is finite.
@@ -265,7 +259,7 @@ mod tests {
             let a = BodyX2::new(&cases[0].0, &cases[1].0);
             let b = BodyX2::new(&cases[0].1, &cases[1].1);
             let mut sh = xy(cases[0].2, cases[1].2);
-            let out = if lx.undamped() {
+            let out = if laws.iter().all(MixedLaw::undamped) {
                 linear_pair_x2::<false>(&lx, &a, &b, &mut sh, dt)
             } else {
                 linear_pair_x2::<true>(&lx, &a, &b, &mut sh, dt)
