@@ -1,4 +1,4 @@
-//! `cargo xtask bench`: the dense dry packing and bonded specimen benchmarks of `BENCHMARKS.md`.
+//! `cargo xtask bench`: the dense dry packing and bonded specimen benchmarks of `docs/benchmarks.md#1-workloads`.
 //!
 //! The parent settles the 10^4 bed once ([`DenseBed::settled`]) and keeps it as a snapshot in
 //! `target/bench/`; every row (size x thread count) then runs in a fresh child process (this same
@@ -55,7 +55,7 @@ pub struct BenchArgs {
     #[arg(long)]
     pub quick: bool,
     /// Runs of each row (each in a fresh process); the row reported is the median by
-    /// particle-steps/s (default 3, as the peers' figures of BENCHMARKS.md; 1 with --quick).
+    /// particle-steps/s (default 3, as the peers' figures in docs/benchmarks.md#8-published-figures; 1 with --quick).
     #[arg(long)]
     pub repeats: Option<usize>,
     /// Reuse the settled 10^4 bed of an earlier run (target/bench/dense_bed_1e4.bin) when its
@@ -444,8 +444,8 @@ pub fn run(args: BenchArgs) -> Result<()> {
     );
     print_table(&rows, &checks);
     let summary = Summary {
-        workload: "dry: dense dry packing (shared/reference/BENCHMARKS.md): settled beds of 10^4-particle copies, fixed dt 6e-6 s, linear contact, gravity, four walls",
-        bonded_workload: "bonded: bonded specimen (hfdem_specimen::workload, shared/reference/BENCHMARKS.md): mirrored copies of one genesis tile (R 0.8-1.33 mm uniform, porosity 0.16, 0.1 MPa), sorted into strips, every pair within 1e-3 R_min bonded (thesis granite bonds), linear contact, parallel bonds, leapfrog with local damping 0.7, servo walls at 0.1 MPa, automatic dt at 0.5 of the bound, elastic vibration (no breakage)",
+        workload: "dry: dense dry packing (docs/benchmarks.md#2-dense-dry-packing): settled beds of 10^4-particle copies, fixed dt 6e-6 s, linear contact, gravity, four walls",
+        bonded_workload: "bonded: bonded specimen (hfdem_specimen::workload, docs/benchmarks.md#3-bonded-specimen): mirrored copies of one genesis tile (R 0.8-1.33 mm uniform, porosity 0.16, 0.1 MPa), sorted into strips, every pair within 1e-3 R_min bonded (thesis granite bonds), linear contact, parallel bonds, leapfrog with local damping 0.7, servo walls at 0.1 MPa, automatic dt at 0.5 of the bound, elastic vibration (no breakage)",
         memory: "bytes_per_particle = (VmHWM - VmRSS before building) / n, each row in a fresh child process (baseline taken after the thread pools started); it covers reading the 1e4 snapshot, tiling, settling and the timed steps",
         cpus: std::thread::available_parallelism().map_or(1, |n| n.get()),
         cpu_model: cpu,

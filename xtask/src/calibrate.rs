@@ -13,7 +13,7 @@
 //!   with `UCS_target / UCS`.
 //!
 //! It stops when every target is within the tolerance (default 5 %), or says why it cannot:
-//! a 2D parallel-bond model's `UCS / sigma_t` saturates (about 4-8, PHYSICS.md section 3) once
+//! a 2D parallel-bond model's `UCS / sigma_t` saturates (about 4-8, `docs/physics.md#bonded-rock-lab-tests`) once
 //! shear failure no longer limits the strength, so raising `tau_c` further changes nothing. The
 //! calibrated rock is written as a RON file that a lab scenario uses with `rock_file`.
 
@@ -325,7 +325,7 @@ pub fn run(args: CalibrateArgs, scenario_dir: PathBuf) -> ExitCode {
                         && (ratio / prev_ratio - 1.0).abs() < 0.02
                     {
                         verdict = Some(format!(
-                            "UCS / sigma_t = {want:.1} cannot be reached by this 2D parallel-bond model: the ratio saturates at {ratio:.2} (tau_c raised {tau_up:.1}x moved it by {:.1} %); 2D bonded-disk models give about 4-8 (PHYSICS.md section 3; Potyondy & Cundall 2004). Calibrate to sigma_t and E, or accept a lower UCS",
+                            "UCS / sigma_t = {want:.1} cannot be reached by this 2D parallel-bond model: the ratio saturates at {ratio:.2} (tau_c raised {tau_up:.1}x moved it by {:.1} %); 2D bonded-disk models give about 4-8 (Potyondy & Cundall 2004; docs/physics.md#bonded-rock-lab-tests). Calibrate to sigma_t and E, or accept a lower UCS",
                             100.0 * (ratio / prev_ratio - 1.0)
                         ));
                         break;

@@ -9,7 +9,7 @@
 //!
 //! `cargo bench -p hfdem-bonds --bench bonded_step`
 //!
-//! The "Bonded specimen" workload of BENCHMARKS.md itself (mirrored genesis tiles under servo
+//! The "Bonded specimen" workload of `docs/benchmarks.md#3-bonded-specimen` itself (mirrored genesis tiles under servo
 //! walls, `hfdem_specimen::workload`) is what the bonded rows of `cargo xtask bench` time
 //! (`--workloads bonded`, N = 10^5 on 1 and 2 threads, against the 1e7
 //! particle-steps/s on 1 thread and 1.7x that on 2), in fresh processes.

@@ -124,7 +124,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         peak / params.tensile_strength_pa,
         counts.tensile,
         counts.shear,
-        state.ledger.bond_broken_j
+        state.ledger.value(hfdem_bonds::BOND_BROKEN)
     );
     let series = out.join("crack_counts.csv");
     write_count_csv(

@@ -20,10 +20,10 @@
 //! `Fn` is compression positive, as in Potyondy & Cundall (2004), where `dFn = kn A dUn` with `dUn`
 //! the increment of the overlap ("dUn is the overlap increment between particles", as a paper
 //! restating their scheme puts it), so `-Fn/A` is the tensile stress and `sigma_max` is positive in
-//! tension, as PHYSICS.md section 3 states it. The failure rule (either maximum stress reaching its
+//! tension, as `docs/physics.md#bond-stresses-and-failure` states it. The failure rule (either maximum stress reaching its
 //! strength breaks the bond, which is then removed with its force, moment and stiffness) follows
 //! the description of PFC's linear parallel bond model (Itasca, `linearpbond`, which "corresponds
-//! with the parallel-bond model of \[Potyondy2004\]"); PHYSICS.md asks for `>=`, which is what is
+//! with the parallel-bond model of \[Potyondy2004\]"); the project's notes ask for `>=` (`docs/physics.md#bond-stresses-and-failure`), which is what is
 //! used. The moment-contribution factor `beta` is PFC's (`beta = 1` gives Potyondy & Cundall).
 //!
 //! **Where the increments are evaluated (our choice, not in the paper).** Leapfrog gives the

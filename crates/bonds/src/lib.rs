@@ -1,9 +1,10 @@
 //! # hfdem-bonds: bonded-particle rock and micro-crack tracking
 //!
 //! Synthetic granite is an assembly of rigid disks cemented at their contacts by parallel bonds
-//! (Potyondy & Cundall 2004, "A bonded-particle model for rock", IJRMMS 41:1329; PHYSICS.md
-//! section 3). A bond carries a force and a moment, acts in parallel with the linear contact of
-//! `hfdem-particles`, and breaks in tension or in shear; every break is a micro-crack.
+//! (Potyondy & Cundall 2004, "A bonded-particle model for rock", IJRMMS 41:1329;
+//! `docs/physics.md#5-parallel-bonds`). A bond carries a force and a moment, acts in parallel
+//! with the linear contact of `hfdem-particles`, and breaks in tension or in shear; every break
+//! is a micro-crack.
 //!
 //! | item | kind | model | source |
 //! |---|---|---|---|
@@ -11,7 +12,7 @@
 //! | [`law::parallel_bond`] | pure pair function | the whole bond law for one pair and one step | as above |
 //! | [`law::parallel_bond_lanes`], [`law_x2::parallel_bond_x2`] | vector forms | the same law, bit for bit, on 16 bonds through arrays / on 2 bonds in registers | as above |
 //! | [`install_bonds`] | set-up | bond every pair with surface gap `<=` a tolerance, seeded strength spread | PFC genesis, last step |
-//! | [`CrackMonitor`] | stage, phase Monitor | new cracks to `/events` of the recording and to a CSV file | — |
+//! | [`CrackMonitor`] | stage, phase Monitor | new cracks to an event sink (`hfdem_core::EventSink`: the recording's `/events`) and to a CSV file | — |
 //! | [`specimen::HexBlock`] | set-up | a hexagonal block of equal touching disks (tests, benchmarks) | — |
 //! | [`workload::BondedBlock`] | set-up | the bonded benchmark specimen (a bonded hexagonal block with its pipeline) | — |
 //!
@@ -46,7 +47,7 @@
 //!
 //! `state.stored_bond_energy_j()` is the elastic energy of the intact bonds,
 //! `Fn^2/(2 kn A) + Fs^2/(2 ks A) + M^2/(2 kn I)`. A bond that breaks takes its energy with it:
-//! `state.ledger.bond_broken_j` books it ([`released_energy_j`], in the mid-point form that
+//! the ledger account [`BOND_BROKEN`] (`bond_broken_j`) books it ([`released_energy_j`], in the mid-point form that
 //! leapfrog's discrete energy needs) and counts it as dissipated, so
 //! `E_kin + E_bonds + E_contacts + dissipated` closes the balance.
 //!
@@ -96,4 +97,4 @@ pub use output::{
     CRACK_CSV_HEADER,
 };
 pub use params::{BondError, ParallelBondParams};
-pub use stage::{max_stresses_pa, released_energy_j, ParallelBonds, CHUNK};
+pub use stage::{max_stresses_pa, released_energy_j, ParallelBonds, BOND_BROKEN, CHUNK};

@@ -2,10 +2,9 @@
 //! run's recording, and the [`CrackMonitor`] stage that streams new cracks to both.
 
 use hfdem_core::{
-    Access, Crack, CrackCountPoint, CrackCounts, CrackCursor, Field, Phase, Stage, StageError,
-    State,
+    Access, Crack, CrackCountPoint, CrackCounts, CrackCursor, EventSink, Field, Phase, Stage,
+    StageError, State,
 };
-use hfdem_record::SharedRecorder;
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -85,8 +84,9 @@ pub fn crack_event(c: &Crack, counts: CrackCounts) -> serde_json::Value {
     })
 }
 
-/// Streams the cracks that form while it is in the pipeline to the run's recording (one
-/// `/events` message per crack, [`crack_event`], at the crack's time) and/or to a crack-event CSV
+/// Streams the cracks that form while it is in the pipeline to an event sink such as the run's
+/// recording (one event per crack, [`crack_event`], at the crack's time; a
+/// `hfdem_record::SharedRecorder` puts them on `/events`) and/or to a crack-event CSV
 /// file ([`CRACK_CSV_HEADER`], flushed after every step with new cracks, so an interrupted run
 /// keeps its cracks). Phase `Monitor`: it runs after the step, when the bond stage has appended
 /// the step's cracks; it reads `state.cracks` only.
@@ -97,9 +97,9 @@ pub fn crack_event(c: &Crack, counts: CrackCounts) -> serde_json::Value {
 /// This is the hook the cases use: a case lists `ParallelBonds` with the physics and a
 /// `CrackMonitor` with the recorder of its `CaseContext` and `<run dir>/cracks.csv`; the final
 /// count series can be written with [`write_count_csv`] from `state.cracks.count_series()`.
-#[derive(Debug, Default)]
+#[derive(Default)]
 pub struct CrackMonitor {
-    recorder: Option<SharedRecorder>,
+    events: Option<Box<dyn EventSink>>,
     csv_path: Option<PathBuf>,
     csv: Option<BufWriter<File>>,
     cursor: CrackCursor,
@@ -107,15 +107,15 @@ pub struct CrackMonitor {
 }
 
 impl CrackMonitor {
-    /// A monitor with no output yet (add one with [`CrackMonitor::recorder`] or
+    /// A monitor with no output yet (add one with [`CrackMonitor::events`] or
     /// [`CrackMonitor::csv`]).
     pub fn new() -> Self {
         Self::default()
     }
 
-    /// Sends every new crack to `recorder` as an `/events` message.
-    pub fn recorder(mut self, recorder: SharedRecorder) -> Self {
-        self.recorder = Some(recorder);
+    /// Sends every new crack to `sink` as one event (a `SharedRecorder`: an `/events` message).
+    pub fn events(mut self, sink: impl EventSink + 'static) -> Self {
+        self.events = Some(Box::new(sink));
         self
     }
 
@@ -131,6 +131,17 @@ impl CrackMonitor {
             stage: self.name().into(),
             message,
         }
+    }
+}
+
+impl std::fmt::Debug for CrackMonitor {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("CrackMonitor")
+            .field("events", &self.events.is_some())
+            .field("csv_path", &self.csv_path)
+            .field("cursor", &self.cursor)
+            .field("counts", &self.counts)
+            .finish()
     }
 }
 
@@ -173,18 +184,17 @@ impl Stage for CrackMonitor {
         if new.is_empty() {
             return Ok(());
         }
-        if let Some(rec) = &self.recorder {
-            let mut r = rec.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(sink) = self.events.as_mut() {
             let mut counts = self.counts;
             for c in new {
                 match c.kind {
                     hfdem_core::CrackKind::Tensile => counts.tensile += 1,
                     hfdem_core::CrackKind::Shear => counts.shear += 1,
                 }
-                r.event(c.time_s, &crack_event(c, counts))
-                    .map_err(|e| StageError::Output {
+                sink.event(c.time_s, &crack_event(c, counts))
+                    .map_err(|message| StageError::Output {
                         stage: "crack-monitor".into(),
-                        message: e.to_string(),
+                        message,
                     })?;
             }
         }

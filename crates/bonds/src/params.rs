@@ -30,8 +30,8 @@ pub enum BondError {
     },
 }
 
-/// Parallel-bond micro-parameters (Potyondy & Cundall 2004, IJRMMS 41:1329; PHYSICS.md section 3),
-/// SI units. The defaults are the thesis's synthetic granite (PHYSICS.md, Table 2): bond normal
+/// Parallel-bond micro-parameters (Potyondy & Cundall 2004, IJRMMS 41:1329; `docs/physics.md#5-parallel-bonds`),
+/// SI units. The defaults are the thesis's synthetic granite (thesis Table 2; `docs/physics.md#bond-geometry-and-stiffness`): bond normal
 /// stiffness 7 GPa and shear stiffness 2.8 GPa read as a bond modulus of 7 GPa with a stiffness
 /// ratio of 7 / 2.8 = 2.5, bond normal (tensile) strength 10 MPa, shear strength 30 MPa, no
 /// spread, radius multiplier 1 and full moment contribution (as in Potyondy & Cundall 2004).

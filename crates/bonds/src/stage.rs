@@ -24,7 +24,9 @@ use crate::law::{
     BondProps, LoadLanes, PropLanes, LANES,
 };
 use crate::law_x2::{parallel_bond_x2, BondBodyX2, BondLoadX2, BondPropsX2};
-use hfdem_core::{Access, BondList, Crack, DVec2, DtBound, Field, Phase, Stage, StageError, State};
+use hfdem_core::{
+    Access, BondList, Crack, DVec2, DtBound, EnergyAccount, Field, Phase, Stage, StageError, State,
+};
 use hfdem_particles::law_x2::{pair, unxy};
 use hfdem_particles::neighbors::{sum_pair_slots, PairAdjacency};
 #[cfg(target_arch = "x86_64")]
@@ -36,6 +38,10 @@ use rayon::prelude::*;
 /// then gathers them); fixed so that results never depend on the thread count.
 pub const CHUNK: usize = 2048;
 
+/// The elastic energy of the bonds at the moment they broke ([`released_energy_j`]), J, >= 0:
+/// it leaves the mechanical system with the bond, so the balance counts it as dissipated.
+pub const BOND_BROKEN: EnergyAccount = EnergyAccount::dissipated("bond_broken_j");
+
 /// The parallel-bond stage (Potyondy & Cundall 2004 in 2D; see [`crate::law`] for the
 /// equations). Phase `Force`; list it next to `LinearContact`, which keeps acting on bonded pairs
 /// that touch ("bonds act in parallel with the linear contact").
@@ -45,10 +51,10 @@ pub const CHUNK: usize = 2048;
 ///
 /// A bond that fails is removed in the step its stress reaches its strength: it applies no force
 /// in that step, its elastic energy ([`released_energy_j`]) goes to
-/// `state.ledger.bond_broken_j`, and a [`Crack`] is appended to `state.cracks`.
+/// the ledger account [`BOND_BROKEN`], and a [`Crack`] is appended to `state.cracks`.
 ///
 /// Time step: for every particle with an intact bond the stage reports the PFC estimate with the
-/// bond and contact springs in parallel (PHYSICS.md section 1):
+/// bond and contact springs in parallel (`docs/physics.md#time-step-bounds`):
 /// `sqrt(m / k_t)`, `k_t = sum_bonds kn_b A + sum_active_contacts kn`, and `sqrt(J / k_r)`,
 /// `k_r = sum_bonds (kn_b I + ks_b A R^2) + sum_active_contacts ks R^2` (`R` the particle
 /// radius: the lever arm of the shear springs). The contact stiffnesses are the series mix of the
@@ -769,6 +775,7 @@ impl Stage for ParallelBonds {
     }
 
     fn setup(&mut self, state: &mut State) -> Result<(), StageError> {
+        state.ledger.register(BOND_BROKEN);
         self.check(state).map_err(|m| self.setup_error(m))?;
         self.build_adjacency(&state.bonds, state.particles.len());
         Ok(())
@@ -991,7 +998,7 @@ impl Stage for ParallelBonds {
         let (time_s, step) = (state.clock.time_s, state.clock.step);
         for f in failures.into_iter().flatten() {
             let (k, kind) = (f.bond as usize, f.kind);
-            state.ledger.bond_broken_j += f.released_j;
+            state.ledger.add(BOND_BROKEN, f.released_j);
             let (i, j) = (b.i[k] as usize, b.j[k] as usize);
             let (n, la, _) = geometry(&body(i), &body(j));
             let mut orientation = n.y.atan2(n.x) + std::f64::consts::FRAC_PI_2;

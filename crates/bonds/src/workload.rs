@@ -1,5 +1,5 @@
 //! A bonded hexagonal block for kernel benchmarks (the criterion bench `bonded_step`). The
-//! bonded rows of `cargo xtask bench` time the genesis specimen of `BENCHMARKS.md` instead
+//! bonded rows of `cargo xtask bench` time the genesis specimen of `docs/benchmarks.md#3-bonded-specimen` instead
 //! (`hfdem_specimen::workload`).
 //!
 //! | item | value (see [`BondedBlockConfig::for_count`]) |
@@ -26,8 +26,6 @@ use crate::specimen::HexBlock;
 use crate::{install_bonds, InstallOptions, ParallelBondParams, ParallelBonds};
 use hfdem_core::{DVec2, Material, Pipeline, Stage, State, TimeStepControl};
 use hfdem_particles::{Leapfrog, LinearContact, LinearContactParams};
-use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::Arc;
 
 /// Parameters of the bonded block; [`BondedBlockConfig::for_count`] gives the benchmark's.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -92,7 +90,6 @@ pub struct BondedBlock {
     pub pipeline: Pipeline,
     /// Kinetic energy when built, J.
     pub initial_kinetic_energy_j: f64,
-    rebuilds: Arc<AtomicU64>,
 }
 
 impl std::fmt::Debug for BondedBlock {
@@ -161,14 +158,11 @@ impl BondedBlock {
         };
         install_bonds(&mut s, &ParallelBondParams::default(), &opts).map_err(|e| e.to_string())?;
         let mut stages: Vec<Box<dyn Stage>> = vec![];
-        let mut rebuilds = Arc::default();
         if with_contact {
-            let contact = LinearContact::new(LinearContactParams {
+            stages.push(Box::new(LinearContact::new(LinearContactParams {
                 skin_m: 0.2 * c.radius_m,
                 ..Default::default()
-            });
-            rebuilds = contact.rebuild_counter();
-            stages.push(Box::new(contact));
+            })));
         }
         stages.push(Box::new(ParallelBonds::new()));
         stages.push(Box::new(Leapfrog {
@@ -184,13 +178,14 @@ impl BondedBlock {
             initial_kinetic_energy_j: s.kinetic_energy_j(),
             state: s,
             pipeline,
-            rebuilds,
         })
     }
 
     /// Neighbour-list rebuilds of the contact stage so far (0 without it).
     pub fn rebuilds(&self) -> u64 {
-        self.rebuilds.load(Ordering::Relaxed)
+        self.pipeline
+            .find::<LinearContact>()
+            .map_or(0, LinearContact::rebuilds)
     }
 
     /// Kinetic energy now over the kinetic energy when built.

@@ -146,7 +146,7 @@ fn check_exact(l: &Loading, with_strength: &dyn Fn(f64) -> ParallelBondParams) {
     );
     assert!(!s.bonds.intact[0]);
     assert_eq!(s.stored_bond_energy_j(), 0.0);
-    assert!(s.ledger.bond_broken_j > 0.0);
+    assert!(s.ledger.value(hfdem_bonds::BOND_BROKEN) > 0.0);
     // Exactly at the stress of step k: breaks in step k.
     let at = pick(h[k]);
     let (c, _) = break_run(vb, wb, &with_strength(at), 4000);
@@ -198,10 +198,13 @@ fn tension_breaks_exactly_at_the_tensile_strength() {
     let (a, kn) = (2.0 * R, 7e9 / (2.0 * R));
     let k = c.step as usize;
     let e = h[k - 1].0 * h[k].0 * a * a / (2.0 * kn * a);
-    assert!((s.ledger.bond_broken_j - e).abs() <= 1e-12 * e);
+    assert!((s.ledger.value(hfdem_bonds::BOND_BROKEN) - e).abs() <= 1e-12 * e);
     let at_failure = (c.sigma_max_pa * a).powi(2) / (2.0 * kn * a);
     assert!((at_failure - e) / at_failure <= 1.0 / k as f64 + 1e-9);
-    assert_eq!(s.ledger.dissipated_j(), s.ledger.bond_broken_j);
+    assert_eq!(
+        s.ledger.dissipated_j(),
+        s.ledger.value(hfdem_bonds::BOND_BROKEN)
+    );
     // The stress is kn_b * (opening): sigma_k = kn_b v dt (k + 1) up to rounding.
     let h = history(vb, 0.0, 1.0, 100);
     let kn = 7e9 / (2.0 * R);
@@ -305,7 +308,7 @@ fn crack_record_geometry_csv_and_recorder_events() {
     let stages: Vec<Box<dyn Stage>> = vec![
         Box::new(ParallelBonds::new()),
         Box::new(Leapfrog::default()),
-        Box::new(CrackMonitor::new().recorder(rec.clone()).csv(&csv)),
+        Box::new(CrackMonitor::new().events(rec.clone()).csv(&csv)),
     ];
     let mut p = Pipeline::build(stages, TimeStepControl::Fixed(DT), &mut s).unwrap();
     while s.cracks.is_empty() {

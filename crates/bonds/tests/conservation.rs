@@ -266,7 +266,7 @@ fn shaken_lattice(threads: usize, kernel: PairKernelIsa) -> (String, Vec<Crack>,
         (
             fingerprint(&s.particles),
             s.cracks.all().to_vec(),
-            s.ledger.bond_broken_j,
+            s.ledger.value(hfdem_bonds::BOND_BROKEN),
         )
     })
 }
@@ -355,14 +355,18 @@ fn shaken_energy(frac: f64, strength_pa: f64, steps: usize) -> (Vec<f64>, usize,
         let w0 = s.particles.spin.clone();
         p.step(&mut s).unwrap();
         let pp = &s.particles;
-        let mut e = s.stored_bond_energy_j() + s.ledger.bond_broken_j;
+        let mut e = s.stored_bond_energy_j() + s.ledger.value(hfdem_bonds::BOND_BROKEN);
         for q in 0..pp.len() {
             e += 0.5 * pp.mass[q] * v0[q].dot(pp.velocity[q]);
             e += 0.5 * pp.inertia[q] * w0[q] * pp.spin[q];
         }
         out.push(e);
     }
-    (out, s.cracks.len(), s.ledger.bond_broken_j)
+    (
+        out,
+        s.cracks.len(),
+        s.ledger.value(hfdem_bonds::BOND_BROKEN),
+    )
 }
 
 #[test]

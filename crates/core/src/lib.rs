@@ -12,12 +12,19 @@
 //! | parallel bonds (pairs, forces, moments, strengths) | [`BondList`] | the bond stage of `hfdem-bonds` |
 //! | micro-cracks (one per broken bond) | [`CrackLog`] | the bond stage of `hfdem-bonds` |
 //! | time, step count, time step and the bound that set it | [`Clock`] | the pipeline |
-//! | energy ledger (damping, friction, wall work ...) | [`EnergyLedger`] | each stage adds what it dissipates or injects |
+//! | energy ledger: named accounts of dissipated energy, work and heat | [`EnergyLedger`] | each stage books what it dissipates or injects under accounts its crate declares ([`EnergyAccount`]) |
 //! | material table | [`Material`] | scenario set-up |
+//! | physics data of other crates (fluid domains, temperatures, ...) | [`Resources`], typed | the crate's stages, declared as [`Field::Data`] |
 //!
 //! Units are SI throughout. Rock particles are disks of unit out-of-plane thickness (`t = 1 m`,
 //! as in PFC2D); proppant particles are spheres whose centres move in the plane
 //! (mass `4/3 pi r^3 rho`, inertia `2/5 m r^2`), see [`ParticleShape`].
+//!
+//! A stage added to a [`StageList`] gives back a typed [`StageKey`]; the built [`Pipeline`]
+//! returns the stage through it ([`Pipeline::get`], [`Pipeline::get_mut`]) and switches it on
+//! and off ([`Pipeline::set_enabled`]). The pipeline rejects, when it is built, two writers of
+//! one field in one phase and a stage that reads a field which a stage listed after it in the
+//! same phase writes or accumulates (unless it declares [`Access::ReadPrevious`]).
 //!
 //! ## Step anatomy
 //! [`Pipeline::step`] clears forces and wall reactions, then runs the stages phase by phase
@@ -29,23 +36,29 @@
 mod bonds;
 mod contacts;
 mod cracks;
+mod events;
 mod fingerprint;
 mod ledger;
 mod material;
+mod ownership;
 mod particles;
 mod pipeline;
+mod resources;
 mod stage;
 mod walls;
 
 pub use bonds::{BondList, BondSpec, BOND_THICKNESS_M};
 pub use contacts::ContactList;
 pub use cracks::{Crack, CrackCountPoint, CrackCounts, CrackCursor, CrackKind, CrackLog};
+pub use events::EventSink;
 pub use fingerprint::{fingerprint, fingerprint_all};
 pub use glam::DVec2;
-pub use ledger::EnergyLedger;
+pub use ledger::{EnergyAccount, EnergyEntry, EnergyKind, EnergyLedger};
 pub use material::{series, Material, MaterialId};
+pub use ownership::ownership_table;
 pub use particles::{ParticleShape, ParticleSpec, Particles};
-pub use pipeline::{Pipeline, PipelineError, TimeStepControl};
+pub use pipeline::{Pipeline, PipelineError, StageKey, StageList, TimeStepControl};
+pub use resources::{DataId, Resource, Resources};
 pub use stage::{Access, DtBound, Field, Phase, Stage, StageError};
 pub use walls::{closest_on_segment, Wall, WallGeometry, WallId, Walls};
 
@@ -101,6 +114,9 @@ pub struct State {
     pub clock: Clock,
     /// Energy ledger.
     pub ledger: EnergyLedger,
+    /// Physics data of the crates outside the core (fluid domains, temperatures, cell fields),
+    /// one value per type; see [`Resources`].
+    pub resources: Resources,
 }
 
 impl State {

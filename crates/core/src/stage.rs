@@ -1,5 +1,6 @@
 //! The physics-stage trait: the one dynamic seam of the engine.
 
+use crate::resources::DataId;
 use crate::State;
 
 /// When in the step a stage runs. Phases run in this order; within a phase, stages run in the
@@ -36,6 +37,19 @@ pub enum Field {
     Cracks,
     /// The energy ledger.
     Ledger,
+    /// A physics crate's own data in [`State::resources`](crate::State::resources), by type
+    /// ([`DataId::of`]).
+    Data(DataId),
+}
+
+impl Field {
+    /// Name for messages and the ownership table (`Data` fields by their type's short name).
+    pub fn name(&self) -> String {
+        match self {
+            Field::Data(id) => id.short_name().to_string(),
+            other => format!("{other:?}"),
+        }
+    }
 }
 
 /// How a stage touches a field.
@@ -47,6 +61,27 @@ pub enum Access {
     Accumulate(Field),
     /// Overwrites the field; two writers in one phase are rejected by the pipeline.
     Write(Field),
+    /// Reads the field as the previous step (or an earlier phase) left it, although a stage
+    /// listed after this one in the same phase writes or accumulates it: the explicit order
+    /// constraint that exempts this read from the pipeline's read-before-write check.
+    ReadPrevious(Field),
+}
+
+impl Access {
+    /// The field accessed.
+    pub fn field(&self) -> Field {
+        match *self {
+            Access::Read(f)
+            | Access::Accumulate(f)
+            | Access::Write(f)
+            | Access::ReadPrevious(f) => f,
+        }
+    }
+
+    /// Whether the access changes the field (`Write` or `Accumulate`).
+    pub fn changes(&self) -> bool {
+        matches!(self, Access::Write(_) | Access::Accumulate(_))
+    }
 }
 
 /// A stable-time-step bound reported by a stage.
@@ -109,8 +144,10 @@ pub enum StageError {
 ///
 /// Implementors own their private data (history, caches) and read and write the shared [`State`];
 /// they declare which fields they touch with [`Stage::access`] so the pipeline can reject
-/// conflicting writers and docs can show the data flow.
-pub trait Stage: Send {
+/// conflicting writers and readers listed before the writers they depend on, and the docs can
+/// show the data flow. A stage in a [`Pipeline`](crate::Pipeline) is reached again by its type,
+/// through the [`StageKey`](crate::StageKey) that adding it returned.
+pub trait Stage: std::any::Any + Send {
     /// Short unique name, used in diagnostics and reports.
     fn name(&self) -> &str;
     /// The phase of the step the stage runs in.

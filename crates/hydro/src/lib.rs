@@ -20,7 +20,7 @@
 //!   changes this is the PFC update `dP = (K_f / V)(sum q dt - dV)` (T2.22); written on `S`
 //!   it conserves fluid mass to rounding, through every step, merge and split.
 //! - Explicit stable step of a domain: `dt_f = V / (K_f sum c)`; with equal channels of
-//!   length `2R` this is `24 mu R V / (N K_f a^3)` (derived in `PHYSICS.md` section 4).
+//!   length `2R` this is `24 mu R V / (N K_f a^3)` (derived in `docs/physics.md#explicit-update`).
 //! - Backward Euler: `(V/K_f) P^{n+1} + dt sum c (P^{n+1} - P_j) = S^n - V + Q dt` over the stiff
 //!   domains (Jacobi-preconditioned conjugate gradients, [`solve`]), unconditionally stable; an
 //!   active set keeps partly dry domains at zero pressure.
@@ -34,12 +34,17 @@
 //! ## Shared state
 //! Reads particle kinematics and radii, the contact list (touching pairs, normal forces), the
 //! bond list (intact pairs, bond normal force) and the crack log (broken pairs); accumulates
-//! pressure forces into the particle forces. The domains, stores and pressures are the stage's
-//! own; cases read them through a [`HydroHandle`].
+//! pressure forces into the particle forces. The topology, channels and working arrays are the
+//! stage's own; after each step it publishes the [`PoreFluid`] resource of the state (readout,
+//! mass ledger, per-domain pressures and volumes), which drivers and other stages read
+//! (`state.resources.get::<PoreFluid>()`, declared as `Field::Data(DataId::of::<PoreFluid>())`).
+//! A driver that needs more (a [`DomainView`] snapshot) reaches the stage through its
+//! `StageKey`.
 #![warn(missing_docs)]
 
 pub mod network;
 pub mod params;
+pub mod readout;
 pub mod solve;
 pub mod stage;
 
@@ -48,4 +53,5 @@ pub use params::{
     Borehole, BoreholeLoading, Boundaries, Boundary, FluidParams, FluidUpdate, HydroParams,
     PressureStage,
 };
-pub use stage::{pressure_of, DomainView, HydroHandle, HydroReadout, PoreNetwork, UpdateUsed};
+pub use readout::{DomainView, HydroReadout, PoreFluid, UpdateUsed};
+pub use stage::{pressure_of, PoreNetwork};

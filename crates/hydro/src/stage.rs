@@ -3,161 +3,12 @@
 
 use crate::network::{key_pair, pair_key, FaceRole, Topology, NONE};
 use crate::params::{BoreholeLoading, Boundary, FluidUpdate, HydroParams};
+use crate::readout::{DomainView, HydroReadout, PoreFluid, UpdateUsed};
 use crate::solve::SpdSystem;
 use hfdem_core::{
-    cross, series, Access, DVec2, DtBound, Field, Phase, Stage, StageError, State, BOND_THICKNESS_M,
+    cross, series, Access, DVec2, DataId, DtBound, Field, Phase, Stage, StageError, State,
+    BOND_THICKNESS_M,
 };
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex};
-
-/// Which update advanced the fluid in the last step.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum UpdateUsed {
-    /// Not run yet.
-    #[default]
-    None,
-    /// Explicit everywhere (with `substeps` sub-steps).
-    Explicit,
-    /// Backward Euler everywhere.
-    Implicit,
-    /// Explicit in some domains, backward Euler in the stiff ones.
-    Mixed,
-}
-
-impl UpdateUsed {
-    /// Name for reports.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Self::None => "none",
-            Self::Explicit => "explicit",
-            Self::Implicit => "implicit",
-            Self::Mixed => "mixed",
-        }
-    }
-}
-
-/// One domain in a snapshot of the network.
-#[derive(Debug, Clone, PartialEq)]
-pub struct DomainView {
-    /// The polygon of particle centres around it.
-    pub polygon: Vec<DVec2>,
-    /// Pressure, Pa.
-    pub pressure_pa: f64,
-    /// Apparent volume, m^3.
-    pub volume_m3: f64,
-    /// Fluid volume at zero pressure (mass / reference density), m^3.
-    pub stored_m3: f64,
-    /// Fraction of its fluid that came in through the borehole (the injected fluid's front is
-    /// where this falls off), 0..=1.
-    pub injected_fraction: f64,
-    /// Whether this is the borehole.
-    pub borehole: bool,
-}
-
-/// What the stage reports after each step (read through a [`HydroHandle`]).
-#[derive(Debug, Clone, Default)]
-pub struct HydroReadout {
-    /// Time of the last update, s.
-    pub time_s: f64,
-    /// Step of the last update.
-    pub step: u64,
-    /// Borehole pressure, Pa (None without a borehole or once it opened to the exterior).
-    pub borehole_pressure_pa: Option<f64>,
-    /// Fluid injected through the borehole so far, m^3 (t = 1 m).
-    pub injected_m3: f64,
-    /// Fluid out through drained edges so far, m^3.
-    pub outflow_m3: f64,
-    /// Fluid in through drained edges so far, m^3.
-    pub inflow_m3: f64,
-    /// Fluid of domains that merged with the exterior (a crack reaching a sealed edge), m^3.
-    pub released_m3: f64,
-    /// Fluid stored in the domains at the start, m^3.
-    pub initial_stored_m3: f64,
-    /// Fluid stored now, m^3.
-    pub stored_m3: f64,
-    /// Domains now.
-    pub domains: usize,
-    /// Domains advanced by backward Euler in the last step.
-    pub implicit_domains: usize,
-    /// Sub-steps of the explicit update in the last step.
-    pub substeps: u32,
-    /// The update used in the last step.
-    pub update: UpdateUsed,
-    /// Steps in which each update was used: explicit, implicit, mixed.
-    pub steps_by_update: [u64; 3],
-    /// Smallest explicit stable step of a domain in the last step, s.
-    pub min_explicit_dt_s: f64,
-    /// Conjugate-gradient iterations of the last step (all active-set passes).
-    pub solver_iterations: u32,
-    /// Topology rebuilds so far.
-    pub rebuilds: u64,
-    /// Largest domain pressure, Pa.
-    pub max_pressure_pa: f64,
-    /// Set to ask for a [`DomainView`] list at the next step.
-    pub request_snapshot: bool,
-    /// The snapshot asked for.
-    pub snapshot: Option<Vec<DomainView>>,
-}
-
-impl HydroReadout {
-    /// Relative mass-balance error:
-    /// `(initial + injected + inflow - outflow - released - stored)` over all the fluid the run
-    /// handled, `initial + injected + inflow`.
-    pub fn mass_balance_error(&self) -> f64 {
-        let err = self.initial_stored_m3 + self.injected_m3 + self.inflow_m3
-            - self.outflow_m3
-            - self.released_m3
-            - self.stored_m3;
-        let scale = (self.initial_stored_m3 + self.injected_m3.abs() + self.inflow_m3).max(1e-300);
-        err / scale
-    }
-}
-
-/// Shared handle to the stage's readout, and its switch: a stage whose handle is disabled does
-/// nothing (a case confines the specimen first and starts the fluid later, in one pipeline).
-#[derive(Debug, Clone)]
-pub struct HydroHandle(pub Arc<Mutex<HydroReadout>>, Arc<AtomicBool>);
-
-impl Default for HydroHandle {
-    fn default() -> Self {
-        Self(Arc::default(), Arc::new(AtomicBool::new(true)))
-    }
-}
-
-impl HydroHandle {
-    /// Switches the stage on or off; the network is built (and the initial pressures set) at
-    /// the first step it is on.
-    pub fn set_enabled(&self, on: bool) {
-        self.1.store(on, Ordering::Relaxed);
-    }
-
-    /// Whether the stage runs.
-    pub fn enabled(&self) -> bool {
-        self.1.load(Ordering::Relaxed)
-    }
-
-    /// A copy of the readout.
-    pub fn get(&self) -> HydroReadout {
-        self.0.lock().unwrap_or_else(|e| e.into_inner()).clone()
-    }
-
-    /// Asks for a snapshot at the next step.
-    pub fn request_snapshot(&self) {
-        self.0
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .request_snapshot = true;
-    }
-
-    /// Takes the snapshot, if one was made.
-    pub fn take_snapshot(&self) -> Option<Vec<DomainView>> {
-        self.0
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .snapshot
-            .take()
-    }
-}
 
 /// Neumaier-compensated sum (the stored total is 10^3 times a run's injected volume).
 fn compensated_sum(v: &[f64]) -> f64 {
@@ -179,7 +30,11 @@ fn compensated_sum(v: &[f64]) -> f64 {
 /// stages.
 pub struct PoreNetwork {
     params: HydroParams,
-    handle: HydroHandle,
+    /// The running totals of the readout (published as [`PoreFluid::readout`]).
+    readout: HydroReadout,
+    /// Whether the next step makes a [`DomainView`] snapshot.
+    snapshot_requested: bool,
+    snapshot: Option<Vec<DomainView>>,
     started: bool,
     start_time_s: f64,
     topo: Topology,
@@ -286,7 +141,9 @@ impl PoreNetwork {
     pub fn new(params: HydroParams) -> Self {
         Self {
             params,
-            handle: HydroHandle::default(),
+            readout: HydroReadout::default(),
+            snapshot_requested: false,
+            snapshot: None,
             started: false,
             start_time_s: 0.0,
             topo: Topology::default(),
@@ -332,10 +189,20 @@ impl PoreNetwork {
         }
     }
 
-    /// Shares the readout through `handle`.
-    pub fn with_handle(mut self, handle: HydroHandle) -> Self {
-        self.handle = handle;
-        self
+    /// The readout of the last step (the same as the state's [`PoreFluid::readout`]).
+    pub fn readout(&self) -> &HydroReadout {
+        &self.readout
+    }
+
+    /// Asks for a [`DomainView`] snapshot of the domains at the next step (made after that
+    /// step's pressure update, on the positions it started from).
+    pub fn request_snapshot(&mut self) {
+        self.snapshot_requested = true;
+    }
+
+    /// Takes the snapshot asked for, once the step that made it has run.
+    pub fn take_snapshot(&mut self) -> Option<Vec<DomainView>> {
+        self.snapshot.take()
     }
 
     /// The parameters.
@@ -1305,14 +1172,19 @@ impl Stage for PoreNetwork {
             Access::Read(Field::Bonds),
             Access::Read(Field::Cracks),
             Access::Accumulate(Field::Forces),
+            Access::Write(Field::Data(DataId::of::<PoreFluid>())),
         ]
     }
 
-    fn setup(&mut self, _state: &mut State) -> Result<(), StageError> {
-        self.params.validate().map_err(|message| StageError::Setup {
-            stage: self.name().to_string(),
-            message,
-        })
+    fn setup(&mut self, state: &mut State) -> Result<(), StageError> {
+        self.params
+            .validate()
+            .map_err(|message| StageError::Setup {
+                stage: self.name().to_string(),
+                message,
+            })?;
+        state.resources.get_or_insert_with(PoreFluid::default);
+        Ok(())
     }
 
     fn stable_dt(&self, state: &State) -> Option<DtBound> {
@@ -1363,9 +1235,6 @@ impl Stage for PoreNetwork {
     }
 
     fn run(&mut self, state: &mut State) -> Result<(), StageError> {
-        if !self.handle.enabled() {
-            return Ok(());
-        }
         if !self.started {
             self.initialise(state);
         }
@@ -1400,7 +1269,7 @@ impl Stage for PoreNetwork {
         if self.params.pressure_forces {
             self.apply_pressure_forces(state);
         }
-        let mut r = self.handle.0.lock().unwrap_or_else(|e| e.into_inner());
+        let r = &mut self.readout;
         r.time_s = state.clock.time_s + dt;
         r.step = state.clock.step + 1;
         r.borehole_pressure_pa =
@@ -1425,10 +1294,14 @@ impl Stage for PoreNetwork {
         r.solver_iterations = iterations;
         r.rebuilds += rebuilt as u64;
         r.max_pressure_pa = self.pressure.iter().copied().fold(0.0, f64::max);
-        if r.request_snapshot {
-            r.request_snapshot = false;
-            r.snapshot = Some(self.snapshot(state));
+        if self.snapshot_requested {
+            self.snapshot_requested = false;
+            self.snapshot = Some(self.snapshot(state));
         }
+        let fluid = state.resources.get_or_insert_with(PoreFluid::default);
+        fluid.readout.clone_from(&self.readout);
+        fluid.domain_pressure_pa.clone_from(&self.pressure);
+        fluid.domain_volume_m3.clone_from(&self.volume);
         Ok(())
     }
 }

@@ -5,10 +5,10 @@
 use hfdem_bonds::{
     install_bonds, specimen::HexBlock, InstallOptions, ParallelBondParams, ParallelBonds,
 };
-use hfdem_core::{DVec2, Material, Pipeline, Stage, State, TimeStepControl};
+use hfdem_core::{DVec2, Material, Pipeline, Stage, StageKey, StageList, State, TimeStepControl};
 use hfdem_hydro::{
-    Borehole, BoreholeLoading, Boundaries, Boundary, FluidParams, FluidUpdate, HydroHandle,
-    HydroParams, PoreNetwork,
+    Borehole, BoreholeLoading, Boundaries, Boundary, FluidParams, FluidUpdate, HydroParams,
+    PoreFluid, PoreNetwork,
 };
 use hfdem_particles::{Leapfrog, LinearContact, LinearContactParams};
 use proptest::prelude::*;
@@ -103,8 +103,7 @@ proptest! {
             centre_m: centre,
             loading: BoreholeLoading::Rate { flow_rate_m3_s: 1e-5, initial_pressure_pa: 1e6 },
         });
-        let handle = HydroHandle::default();
-        let mut net = PoreNetwork::new(params).with_handle(handle.clone());
+        let mut net = PoreNetwork::new(params);
         net.setup(&mut state).unwrap();
         let mut rebuilds_seen = 0;
         for step in 0..60 {
@@ -118,7 +117,7 @@ proptest! {
                 }
                 panic!("{e}");
             }
-            let out = handle.get();
+            let out = net.readout().clone();
             if std::env::var("HYDRO_DEBUG").is_ok() { eprintln!("step {step}: rebuilds {} max P {:e} released {:e} dt {:e} upd {:?} imp {}", out.rebuilds, out.max_pressure_pa, out.released_m3, state.clock.dt_s, out.update, out.implicit_domains); }
             prop_assert!(out.mass_balance_error().abs() < 1e-9,
                 "step {step}: balance error {:e}", out.mass_balance_error());
@@ -147,22 +146,20 @@ proptest! {
 fn bonded_pipeline(
     state: &mut State,
     params: HydroParams,
-    handle: &HydroHandle,
     control: TimeStepControl,
-) -> Pipeline {
-    let stages: Vec<Box<dyn Stage>> = vec![
-        Box::new(LinearContact::new(LinearContactParams {
-            skin_m: 1e-4,
-            ..Default::default()
-        })),
-        Box::new(ParallelBonds::new()),
-        Box::new(PoreNetwork::new(params).with_handle(handle.clone())),
-        Box::new(Leapfrog {
-            local_damping: 0.7,
-            ..Leapfrog::default()
-        }),
-    ];
-    Pipeline::build(stages, control, state).unwrap()
+) -> (Pipeline, StageKey<PoreNetwork>) {
+    let mut stages = StageList::new();
+    stages.add(LinearContact::new(LinearContactParams {
+        skin_m: 1e-4,
+        ..Default::default()
+    }));
+    stages.add(ParallelBonds::new());
+    let net = stages.add(PoreNetwork::new(params));
+    stages.add(Leapfrog {
+        local_damping: 0.7,
+        ..Leapfrog::default()
+    });
+    (Pipeline::build(stages, control, state).unwrap(), net)
 }
 
 /// A bonded hexagonal block with a hole in the middle (the borehole).
@@ -221,11 +218,9 @@ fn extreme_fluids_stay_finite_bounded_and_conservative() {
                         rate_pa_s: 1e11,
                     },
                 });
-                let handle = HydroHandle::default();
-                let mut pipe = bonded_pipeline(
+                let (mut pipe, net) = bonded_pipeline(
                     &mut state,
                     params,
-                    &handle,
                     TimeStepControl::Auto {
                         safety_factor: 0.5,
                         every_steps: 10,
@@ -234,7 +229,7 @@ fn extreme_fluids_stay_finite_bounded_and_conservative() {
                 let label = format!("mu {mu:e}, Kf {kf:e}, w0 {w0:e}");
                 pipe.run_steps(&mut state, 1).unwrap();
                 assert!(
-                    handle.get().borehole_pressure_pa.is_some(),
+                    pipe.get(net).readout().borehole_pressure_pa.is_some(),
                     "{label}: no borehole domain found"
                 );
                 // ramp to p_max, then hold the state for a while
@@ -245,7 +240,7 @@ fn extreme_fluids_stay_finite_bounded_and_conservative() {
                     pipe.run_steps(&mut state, 50)
                         .unwrap_or_else(|e| panic!("{label}: {e}"));
                     steps += 50;
-                    let out = handle.get();
+                    let out = pipe.get(net).readout().clone();
                     assert!(
                         out.mass_balance_error().abs() < 1e-9,
                         "{label}: balance {:e}",
@@ -272,7 +267,7 @@ fn extreme_fluids_stay_finite_bounded_and_conservative() {
                         out.max_pressure_pa
                     );
                 }
-                let out = handle.get();
+                let out = pipe.get(net).readout().clone();
                 eprintln!(
                     "{label}: {steps} steps, broke through {broke_through}, borehole {:.2} MPa, max {:.2} MPa, cracks {}, updates e/i/m {:?}, balance {:.1e}",
                     out.borehole_pressure_pa.unwrap_or(f64::NAN) / 1e6,
@@ -314,12 +309,15 @@ fn staged_borehole_pressure_follows_its_schedule() {
             ],
         },
     });
-    let handle = HydroHandle::default();
-    let mut pipe = bonded_pipeline(&mut state, params, &handle, TimeStepControl::Fixed(1e-8));
+    let (mut pipe, net) = bonded_pipeline(&mut state, params, TimeStepControl::Fixed(1e-8));
     let mut seen = Vec::new();
     while state.clock.time_s < 6e-5 {
         pipe.run_steps(&mut state, 100).unwrap();
-        let r = handle.get();
+        let r = pipe.get(net).readout();
+        // what the stage publishes in the state is its readout
+        let published = state.resources.get::<PoreFluid>().unwrap();
+        assert_eq!(published.readout.injected_m3, r.injected_m3);
+        assert_eq!(published.domain_pressure_pa, pipe.get(net).pressures());
         seen.push((
             r.time_s,
             r.borehole_pressure_pa.unwrap(),

@@ -19,9 +19,7 @@
 
 use hfdem_bonds::{install_bonds, specimen::HexBlock, InstallOptions, ParallelBondParams};
 use hfdem_core::{DVec2, Material, Stage, State};
-use hfdem_hydro::{
-    Boundaries, Boundary, FluidParams, FluidUpdate, HydroHandle, HydroParams, PoreNetwork,
-};
+use hfdem_hydro::{Boundaries, Boundary, FluidParams, FluidUpdate, HydroParams, PoreNetwork};
 
 fn lattice(columns: usize, rows: usize, r: f64) -> State {
     let mut s = State::new(vec![Material {
@@ -70,8 +68,7 @@ fn hexagonal_packing_permeability_matches_the_closed_form() {
         right: Boundary::Drained { pressure_pa: 0.0 },
         ..Boundaries::sealed()
     };
-    let handle = HydroHandle::default();
-    let mut net = PoreNetwork::new(params).with_handle(handle.clone());
+    let mut net = PoreNetwork::new(params);
     net.setup(&mut state).unwrap();
     net.initialise(&state);
     // every inner triangle is a domain: 2 (columns - 1) per strip, minus nothing
@@ -85,7 +82,7 @@ fn hexagonal_packing_permeability_matches_the_closed_form() {
     let mut last_out = 0.0;
     for _ in 0..8 {
         net.run(&mut state).unwrap();
-        let r = handle.get();
+        let r = net.readout().clone();
         q = (r.outflow_m3 - r.inflow_m3 - last_out) / dt;
         last_out = r.outflow_m3 - r.inflow_m3;
         state.clock.time_s += dt;
@@ -93,7 +90,7 @@ fn hexagonal_packing_permeability_matches_the_closed_form() {
     }
     // steady: the net outflow (out on the right minus in on the left) is zero, so measure the
     // flux through the right edge alone from the gradient and check the storage stopped
-    let readout = handle.get();
+    let readout = net.readout().clone();
     assert!(
         readout.mass_balance_error().abs() < 1e-9,
         "{}",

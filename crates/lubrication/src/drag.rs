@@ -15,14 +15,14 @@
 //! `f = C_d Re / 24` with the drag coefficient `C_d = 24/Re (1 + 0.15 Re^0.687)` of Schiller &
 //! Naumann (1933, Z. Ver. Dtsch. Ing. 77:318; Clift, Grace & Weber 1978, "Bubbles, drops and
 //! particles", table 5.2), which fits the standard drag curve to a few per cent up to
-//! `Re ~ 1000`, and `C_d = 0.44` beyond (the Newton regime; PHYSICS.md section 6, T2.19). The
+//! `Re ~ 1000`, and `C_d = 0.44` beyond (the Newton regime; thesis T2.19; `docs/physics.md#drag-and-buoyancy`). The
 //! `max` joins the two continuously (they cross at `Re = 989`, where the jump of a switch at
 //! exactly 1000 would be 0.4 %), so `f` is continuous, at least 1 and increasing. With
 //! buoyancy on, the fluid also pushes with `F_b = -rho_f V g` (`V = 4/3 pi a^3`), i.e.
 //! `-(rho_f / rho_p) m g`.
 //!
 //! Terminal settling velocity (drag = apparent weight): Stokes `v0 = (rho_p - rho_f) g d^2 /
-//! (18 mu)` (PHYSICS.md section 6); with Schiller-Naumann the root of
+//! (18 mu)` (`docs/physics.md#drag-and-buoyancy`); with Schiller-Naumann the root of
 //! `(rho_p - rho_f) V g = 3 pi mu d v f(rho_f v d / mu)`.
 //!
 //! Left out: added mass, the Basset history force, rotational drag (no torque is applied) and the
@@ -72,10 +72,9 @@
 //!
 //! ## Energy
 //!
-//! `hfdem_core::EnergyLedger` has no field for fluid drag yet, so the stage keeps its own total:
-//! [`QuiescentDrag::drag_work_j`] (and [`QuiescentDrag::work_meter`], readable after the stage
-//! has moved into a pipeline). It is not part of `EnergyLedger::dissipated_j`; an energy balance
-//! of a scene with drag adds it. Buoyancy is conservative: its potential `rho_f V g . x` summed
+//! The work the drag removes goes to the ledger account [`FLUID_DRAG`] (`fluid_drag_j`,
+//! dissipated): the kinetic energy its impulses take from the kicks,
+//! `sum m/2 (|v*|^2 - |v'|^2)`. Buoyancy is conservative: its potential `rho_f V g . x` summed
 //! over the spheres is [`QuiescentDrag::buoyancy_potential_j`] (add it to
 //! `State::gravity_potential_j`).
 //!
@@ -84,11 +83,11 @@
 //! Each particle is updated on its own, in fixed chunks; the chunks' energies are added in chunk
 //! order, so the bits do not depend on the thread count.
 
-use hfdem_core::{Access, DVec2, Field, ParticleShape, Phase, Stage, StageError, State};
+use hfdem_core::{
+    Access, DVec2, EnergyAccount, Field, ParticleShape, Phase, Stage, StageError, State,
+};
 use rayon::prelude::*;
 use std::f64::consts::PI;
-use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::Arc;
 
 /// Particles per parallel task (fixed, so results never depend on the thread count).
 const CHUNK: usize = 4096;
@@ -272,28 +271,17 @@ pub fn implicit_speed(law: DragLaw, a: f64, beta: f64, s_star: f64) -> f64 {
     s
 }
 
-/// A shared total of the drag work, J, readable after the stage has moved into a pipeline.
-#[derive(Debug, Clone, Default)]
-pub struct WorkMeter(Arc<AtomicU64>);
-
-impl WorkMeter {
-    /// The work dissipated by the drag so far, J (>= 0).
-    pub fn get_j(&self) -> f64 {
-        f64::from_bits(self.0.load(Ordering::Relaxed))
-    }
-
-    fn set_j(&self, v: f64) {
-        self.0.store(v.to_bits(), Ordering::Relaxed)
-    }
-}
+/// The work the drag has dissipated, J (>= 0): the kinetic energy its impulses removed from the
+/// kicks, `sum m/2 (|v*|^2 - |v'|^2)` ([`QuiescentDrag`]).
+pub const FLUID_DRAG: EnergyAccount = EnergyAccount::dissipated("fluid_drag_j");
 
 /// Drag (and optional buoyancy) of a sphere in a fluid at rest, phase `Force`: list it after the
 /// other force stages. See the [module documentation](self) for the law, its sources and the
 /// implicit update.
 ///
 /// Reads kinematics and the forces accumulated so far; accumulates forces. Every free particle
-/// must be a `Sphere` (the law is a sphere's). Its energy goes to [`Self::drag_work_j`], not to
-/// the core ledger (which has no drag field).
+/// must be a `Sphere` (the law is a sphere's). Its work goes to the ledger account
+/// [`FLUID_DRAG`].
 ///
 /// A 0.8 mm sand grain settling in water reaches its Schiller-Naumann terminal speed:
 ///
@@ -309,43 +297,24 @@ impl WorkMeter {
 /// state.particles.push(spec, 2650.0);
 /// let water = QuiescentDragParams::default(); // 1e-3 Pa s, 1000 kg/m^3, with buoyancy
 /// let drag = QuiescentDrag::new(water);
-/// let work = drag.work_meter();
 /// let leapfrog = Leapfrog { max_step_fraction_of_radius: f64::INFINITY, ..Default::default() };
 /// let stages: Vec<Box<dyn Stage>> = vec![Box::new(Gravity), Box::new(drag), Box::new(leapfrog)];
 /// let mut pipeline = Pipeline::build(stages, TimeStepControl::Fixed(1e-4), &mut state).unwrap();
 /// pipeline.run_steps(&mut state, 10_000).unwrap(); // 1 s: about 70 relaxation times
 /// let v_t = terminal_speed(&water, 4e-4, 2650.0, 9.81); // 0.126 m/s
 /// assert!((-state.particles.velocity[0].y / v_t - 1.0).abs() < 1e-9);
-/// assert!(work.get_j() > 0.0);
+/// assert!(state.ledger.value(hfdem_lubrication::drag::FLUID_DRAG) > 0.0);
 /// ```
 #[derive(Debug, Clone)]
 pub struct QuiescentDrag {
     /// The fluid and the law.
     pub params: QuiescentDragParams,
-    work_j: f64,
-    meter: WorkMeter,
 }
 
 impl QuiescentDrag {
     /// A new stage.
     pub fn new(params: QuiescentDragParams) -> Self {
-        Self {
-            params,
-            work_j: 0.0,
-            meter: WorkMeter::default(),
-        }
-    }
-
-    /// The work the drag has dissipated so far, J (>= 0): the kinetic energy its impulses removed
-    /// from the kicks, `sum m/2 (|v*|^2 - |v'|^2)`.
-    pub fn drag_work_j(&self) -> f64 {
-        self.work_j
-    }
-
-    /// A shared handle on [`Self::drag_work_j`], still readable after the stage has been moved
-    /// into a [`hfdem_core::Pipeline`].
-    pub fn work_meter(&self) -> WorkMeter {
-        self.meter.clone()
+        Self { params }
     }
 
     /// Potential energy of the buoyancy, `sum rho_f V g . x` over the free particles, J (zero at
@@ -385,6 +354,7 @@ impl Stage for QuiescentDrag {
             Access::Read(Field::Kinematics),
             Access::Read(Field::Forces),
             Access::Accumulate(Field::Forces),
+            Access::Accumulate(Field::Ledger),
         ]
     }
 
@@ -412,7 +382,7 @@ impl Stage for QuiescentDrag {
                 )));
             }
         }
-        self.meter.set_j(self.work_j);
+        state.ledger.register(FLUID_DRAG);
         Ok(())
     }
 
@@ -461,8 +431,7 @@ impl Stage for QuiescentDrag {
                 work
             })
             .collect();
-        self.work_j += work.iter().sum::<f64>();
-        self.meter.set_j(self.work_j);
+        state.ledger.add(FLUID_DRAG, work.iter().sum::<f64>());
         Ok(())
     }
 }

@@ -132,7 +132,7 @@ pub fn film(params: &LubricationParams, r_star_m: f64, gap_m: f64, u_m_s: f64) -
 /// loss applies on the way out when the film acts on separation. With a dry restitution
 /// `e_dry` this gives `e = e_dry (1 - L/St) - L/St` and a critical Stokes number
 /// `St_c = L (1 + e_dry) / e_dry`. This is the rigid-sphere result `v(h)/v0 = 1 - ln(h0/h)/St`
-/// (PHYSICS.md section 2) integrated down to the cut-off, plus the constant-coefficient layer
+/// (`docs/physics.md#stokes-number-and-the-film-theory`) integrated down to the cut-off, plus the constant-coefficient layer
 /// below it; gravity and the contact's own duration are left out.
 pub fn rigid_sphere_log_factor(params: &LubricationParams) -> f64 {
     1.0 + (params.shell_thickness_m / params.min_gap_m).ln()

@@ -10,8 +10,8 @@
 //!
 //! | stage | phase | model | source |
 //! |---|---|---|---|
-//! | [`Lubrication`] | Force | squeeze film `F = -6 pi mu R*^2 v_n / max(h, h_min)` for `0 < h < delta`, integrated as a backward-Euler damper | thesis T2.9-T2.11 (PHYSICS.md section 2); regularisation as LAMMPS `pair_style lubricate` (inner cut-off) |
-//! | [`QuiescentDrag`] | Force | `F = -3 pi mu d v f(Re)`, `f = 1` (Stokes) or `max(1 + 0.15 Re^0.687, 0.44 Re/24)`, `Re = rho_f abs(v) d / mu`; buoyancy `-rho_f V g`; backward Euler at the end-of-step velocity | Stokes 1851; Schiller & Naumann 1933 (PHYSICS.md section 6, T2.19) |
+//! | [`Lubrication`] | Force | squeeze film `F = -6 pi mu R*^2 v_n / max(h, h_min)` for `0 < h < delta`, integrated as a backward-Euler damper | thesis T2.9-T2.11 (`docs/physics.md#squeeze-film`); regularisation as LAMMPS `pair_style lubricate` (inner cut-off) |
+//! | [`QuiescentDrag`] | Force | `F = -3 pi mu d v f(Re)`, `f = 1` (Stokes) or `max(1 + 0.15 Re^0.687, 0.44 Re/24)`, `Re = rho_f abs(v) d / mu`; buoyancy `-rho_f V g`; backward Euler at the end-of-step velocity | Stokes 1851; Schiller & Naumann 1933 (thesis T2.19; `docs/physics.md#drag-and-buoyancy`) |
 //!
 //! ## The model
 //!
@@ -38,7 +38,7 @@
 //! immersed-collision models of Yang & Hunt (2006, Phys. Fluids 18:121506) and Kempe & Fröhlich
 //! (2012, J. Fluid Mech. 709:445); DEM lubrication models with a cut-off gap interval are those
 //! of Zhang, Noda & Horio (2005, Powder Technol. 158:92) and Tomac & Gutierrez (2013, Granular
-//! Matter 15:759). PHYSICS.md section 2 suggests `h_min = 1e-3..1e-2 R`.
+//! Matter 15:759). The study's notes suggest `h_min = 1e-3..1e-2 R` (`docs/physics.md#squeeze-film`).
 //!
 //! **Solid contact.** At `h <= 0` the film stops and the solid contact (the linear spring and
 //! optional dashpot of `LinearContact`, listed in the same scene) acts; friction is mobilised
@@ -83,9 +83,10 @@
 //! `p^T G M^-1 G^T p <= sum_k w_k p_k^2 <= p^T L^{-1} p`: the change is at most
 //! `-p^T L^{-1} p <= 0`. The split is exact for one film per body (the formula above).
 //!
-//! **Energy booked.** `ledger.lubrication_j += dt sum_k lambda_k u_k^2 - dt^2/2 sum_i |F_i|^2 / m_i`,
-//! the kinetic energy the film impulses alone remove in the kick (with walls at rest; the work of
-//! moving walls goes to `ledger.wall_work_j`). It is included in `EnergyLedger::dissipated_j`.
+//! **Energy booked.** The ledger account [`LUBRICATION`] (`lubrication_j`, dissipated) gets
+//! `dt sum_k lambda_k u_k^2 - dt^2/2 sum_i |F_i|^2 / m_i`, the kinetic energy the film impulses
+//! alone remove in the kick (with walls at rest; the work of moving walls goes to
+//! `hfdem_particles::WALL_WORK`).
 //!
 //! ## Step bound
 //!
@@ -150,7 +151,7 @@
 //! pipeline.run_steps(&mut state, 2000).unwrap();
 //! // St = 2 a rho v / (9 mu) ~ 1: the film stops the sphere before it can touch the wall
 //! assert!(state.particles.position[0].y > a);
-//! assert!(state.ledger.lubrication_j > 0.0);
+//! assert!(state.ledger.value(hfdem_lubrication::LUBRICATION) > 0.0);
 //! ```
 #![warn(missing_docs)]
 
@@ -158,6 +159,6 @@ pub mod drag;
 pub mod film;
 mod stage;
 
-pub use drag::{DragLaw, QuiescentDrag, QuiescentDragParams, WorkMeter};
+pub use drag::{DragLaw, QuiescentDrag, QuiescentDragParams, FLUID_DRAG};
 pub use film::LubricationParams;
-pub use stage::Lubrication;
+pub use stage::{Lubrication, LUBRICATION};

@@ -2,7 +2,7 @@
 //! against walls, the ledger's lubrication work and the step bound.
 //!
 //! Reads particle kinematics, radii and masses, and walls; accumulates particle forces, wall
-//! reactions and the ledger (`lubrication_j`, `wall_work_j`). It neither reads nor writes the
+//! reactions and the ledger ([`LUBRICATION`], `hfdem_particles::WALL_WORK`). It neither reads nor writes the
 //! contact list of `LinearContact`, so the two stages compose in one scene without knowing of
 //! each other.
 //!
@@ -12,7 +12,11 @@
 //! chunk and added in chunk order. The bits never depend on the thread count.
 
 use crate::film::{film, implicit_coefficient, reduced_radius, LubricationParams};
-use hfdem_core::{Access, DVec2, DtBound, Field, Phase, Stage, StageError, State};
+use hfdem_core::{Access, DVec2, DtBound, EnergyAccount, Field, Phase, Stage, StageError, State};
+use hfdem_particles::WALL_WORK;
+
+/// Work of the lubrication films between immersed surfaces, J, >= 0 ([`Lubrication`]).
+pub const LUBRICATION: EnergyAccount = EnergyAccount::dissipated("lubrication_j");
 use hfdem_particles::neighbors::NeighborGrid;
 use hfdem_particles::neighbors::PairAdjacency;
 use rayon::prelude::*;
@@ -276,6 +280,8 @@ impl Stage for Lubrication {
     }
 
     fn setup(&mut self, state: &mut State) -> Result<(), StageError> {
+        state.ledger.register(LUBRICATION);
+        state.ledger.register(WALL_WORK);
         self.params.check().map_err(|message| StageError::Setup {
             stage: self.name().into(),
             message,
@@ -432,8 +438,10 @@ impl Stage for Lubrication {
             })
             .collect();
         let kick: f64 = kick.iter().sum();
-        state.ledger.lubrication_j += dt * work - 0.5 * dt * dt * kick;
-        state.ledger.wall_work_j += wall_work;
+        state
+            .ledger
+            .add(LUBRICATION, dt * work - 0.5 * dt * dt * kick);
+        state.ledger.add(WALL_WORK, wall_work);
         // Add to the force accumulators (only where a film acts, so that a particle without one
         // keeps the exact bits of its force).
         p.force

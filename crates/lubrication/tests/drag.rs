@@ -185,7 +185,6 @@ fn drag_work_is_booked_and_buoyancy_is_conservative() {
         viscosity_pa_s: mu,
         ..Default::default()
     });
-    let meter = drag.work_meter();
     let probe = drag.clone();
     let stages: Vec<Box<dyn Stage>> = vec![
         Box::new(Gravity),
@@ -199,7 +198,7 @@ fn drag_work_is_booked_and_buoyancy_is_conservative() {
     let pot = |s: &State| s.gravity_potential_j() + probe.buoyancy_potential_j(s);
     let e0 = pot(&state);
     pipe.run_steps(&mut state, n).unwrap();
-    let w = meter.get_j();
+    let w = state.ledger.value(hfdem_lubrication::FLUID_DRAG);
     let lost = e0 - pot(&state);
     let ke = state.kinetic_energy_j();
     let m = state.particles.mass[0];
@@ -255,8 +254,13 @@ fn kick(
     state.clock.dt_s = dt;
     state.clock.previous_dt_s = dt;
     state.particles.force.copy_from_slice(other);
+    // this kick's work alone
+    state.ledger.set(hfdem_lubrication::FLUID_DRAG, 0.0);
     drag.run(state).unwrap();
-    (state.particles.force.clone(), drag.drag_work_j())
+    (
+        state.particles.force.clone(),
+        state.ledger.value(hfdem_lubrication::FLUID_DRAG),
+    )
 }
 
 proptest! {

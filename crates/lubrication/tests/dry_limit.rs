@@ -76,8 +76,16 @@ fn zero_viscosity_is_the_dry_scene_bit_for_bit() {
     );
     assert_eq!(dry.clock.step, wet.clock.step);
     assert_eq!(fingerprint(&dry.particles), fingerprint(&wet.particles));
-    assert_eq!(wet.ledger.lubrication_j, 0.0);
-    assert_eq!(dry.ledger, wet.ledger);
+    assert_eq!(wet.ledger.value(hfdem_lubrication::LUBRICATION), 0.0);
+    // the same bits in every account; the wet scene's own account (lubrication) holds 0
+    for e in wet.ledger.entries() {
+        assert_eq!(
+            dry.ledger.value(e.account).to_bits(),
+            e.value_j.to_bits(),
+            "{e:?}"
+        );
+    }
+    assert_eq!(dry.ledger.entries().len() + 1, wet.ledger.entries().len());
 }
 
 #[test]
@@ -88,7 +96,7 @@ fn the_deviation_from_dry_shrinks_in_proportion_to_viscosity() {
     let v_dry = dry.particles.velocity[0];
     let dev = |mu: f64| {
         let wet = run(Some(mu), fixed);
-        assert!(wet.ledger.lubrication_j > 0.0);
+        assert!(wet.ledger.value(hfdem_lubrication::LUBRICATION) > 0.0);
         (wet.particles.velocity[0] - v_dry).length() / v_dry.length()
     };
     let (d6, d8, d10) = (dev(1e-6), dev(1e-8), dev(1e-10));

@@ -193,7 +193,7 @@ proptest! {
         let ke0 = kinetic(&state);
         let stage = film_kick(&mut state, sc.params(), sc.dt);
         let ke1 = kinetic_after_kick(&state, sc.dt);
-        let booked = state.ledger.lubrication_j;
+        let booked = state.ledger.value(hfdem_lubrication::LUBRICATION);
         // round-off: the velocities are summed and squared in f64
         let eps = 1e-12 * ke0;
         prop_assert!(ke1 <= ke0 + eps, "KE {ke0:e} -> {ke1:e} ({} films)", stage.active_films());
@@ -201,7 +201,7 @@ proptest! {
         let loss = ke0 - ke1;
         prop_assert!((booked - loss).abs() <= 1e-9 * ke0 + 1e-300,
             "booked {booked:e} vs kinetic-energy loss {loss:e} (KE0 {ke0:e})");
-        prop_assert!(state.ledger.wall_work_j == 0.0);
+        prop_assert!(state.ledger.value(hfdem_particles::WALL_WORK) == 0.0);
     }
 
     /// Without walls the film forces sum to zero and carry no moment.
@@ -316,7 +316,10 @@ fn same_bits_for_any_thread_count() {
                 .iter()
                 .flat_map(|f| [f.x.to_bits(), f.y.to_bits()])
                 .collect();
-            (bits, state.ledger.lubrication_j.to_bits())
+            (
+                bits,
+                state.ledger.value(hfdem_lubrication::LUBRICATION).to_bits(),
+            )
         })
     };
     assert_eq!(run(1), run(2));
@@ -454,7 +457,7 @@ fn squeezed_between_two_walls_never_reverses() {
             assert_eq!(v1.x, v0.x, "the film is purely normal");
             let ke1 = kinetic_after_kick(&state, dt);
             assert!(ke1 <= ke0, "dt {dt:e}: KE {ke0:e} -> {ke1:e}");
-            let booked = state.ledger.lubrication_j;
+            let booked = state.ledger.value(hfdem_lubrication::LUBRICATION);
             assert!(
                 (booked - (ke0 - ke1)).abs() <= 1e-9 * ke0,
                 "{booked:e} vs {:e}",

@@ -1,5 +1,5 @@
 //! Criterion bench of one full dry pipeline step (gravity; linear contact with neighbour upkeep,
-//! pair forces, gather and walls; leapfrog) on the settled dense packing of `BENCHMARKS.md`,
+//! pair forces, gather and walls; leapfrog) on the settled dense packing of `docs/benchmarks.md#2-dense-dry-packing`,
 //! at N = 10^4 and N = 10^5 (ten mirrored copies), on the default rayon pool.
 //!
 //! The settled 10^4 bed is read from `target/bench/dense_bed_1e4.bin` when `cargo xtask bench`

@@ -91,7 +91,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
     println!(
         "energy booked by the dashpot: {:.4e} J",
-        state.ledger.damping_j
+        state.ledger.value(hfdem_particles::DAMPING)
     );
     Ok(())
 }

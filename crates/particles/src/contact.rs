@@ -7,6 +7,7 @@
 //! Parallel and deterministic: pair forces are computed in parallel into per-pair slots, then each
 //! particle gathers its pairs in increasing pair order, so the bits never depend on thread count.
 
+use crate::energy::{DAMPING, FRICTION, WALL_WORK};
 use crate::law::{linear_pair, linear_pair_lanes, Body, MixedLaw, PairLanes, PairLanesOut, LANES};
 use crate::law_x2::{linear_pair_x2, unxy, xy, BodyX2, LawX2};
 use crate::neighbors::NeighborGrid;
@@ -14,8 +15,6 @@ use crate::neighbors::{sum_pair_slots, PairAdjacency};
 use crate::simd::{PairKernelIsa, UnsupportedKernel};
 use hfdem_core::{Access, DVec2, DtBound, Field, Phase, Stage, StageError, State};
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::Arc;
 
 /// Parameters of the linear contact model (mixing of stiffness and friction is per material).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -83,7 +82,6 @@ pub struct LinearContact {
     pub walls: WallContacts,
     wall_ref: Vec<DVec2>,
     touch_scratch: Vec<(usize, DVec2)>,
-    rebuild_counter: Arc<AtomicU64>,
     /// The form the pair kernel runs in.
     kernel: PairKernelIsa,
 }
@@ -100,7 +98,6 @@ impl LinearContact {
             walls: WallContacts::default(),
             wall_ref: vec![],
             touch_scratch: vec![],
-            rebuild_counter: Arc::default(),
             kernel: crate::simd::pair_kernel_isa(),
         }
     }
@@ -120,12 +117,6 @@ impl LinearContact {
     /// Number of neighbour-list rebuilds so far.
     pub fn rebuilds(&self) -> u64 {
         self.grid.rebuilds
-    }
-
-    /// A shared counter of neighbour-list rebuilds, still readable after the stage has been
-    /// moved into a [`hfdem_core::Pipeline`] (the pipeline owns its stages as trait objects).
-    pub fn rebuild_counter(&self) -> Arc<AtomicU64> {
-        self.rebuild_counter.clone()
     }
 
     /// Mixed law of two materials.
@@ -159,7 +150,6 @@ impl LinearContact {
         // The new pairs arrive in sorted per-chunk lists, so that no full-size scratch list is
         // needed next to the old contact list (this keeps the peak memory of a rebuild low).
         let chunks = self.grid.build_chunks(&p.position, &p.radius, skin);
-        self.rebuild_counter.fetch_add(1, Ordering::Relaxed);
         let m: usize = chunks.iter().map(Vec::len).sum();
         // No allocation at a rebuild once the buffers are large enough (fresh pages cost a
         // page fault each, which dominated frequent rebuilds): the new shear history is built in
@@ -335,8 +325,8 @@ impl LinearContact {
             })
             .collect();
         for &(d, f) in &energies {
-            state.ledger.damping_j += d;
-            state.ledger.friction_j += f;
+            state.ledger.add(DAMPING, d);
+            state.ledger.add(FRICTION, f);
         }
         // Second pass: the particles with a partner in an earlier block.
         let c = &state.contacts;
@@ -475,9 +465,11 @@ impl LinearContact {
                         wc.force_on_particle[a] = -f.on_b;
                         force -= f.on_b;
                         torque += f.torque_a;
-                        state.ledger.damping_j += f.damping_j;
-                        state.ledger.friction_j += f.friction_j;
-                        state.ledger.wall_work_j += (-f.on_b).dot(wall.velocity_m_s) * dt;
+                        state.ledger.add(DAMPING, f.damping_j);
+                        state.ledger.add(FRICTION, f.friction_j);
+                        state
+                            .ledger
+                            .add(WALL_WORK, (-f.on_b).dot(wall.velocity_m_s) * dt);
                     }
                 }
             }
@@ -968,6 +960,9 @@ impl Stage for LinearContact {
         }
         if !(pr.skin_m > 0.0 && pr.skin_m.is_finite()) {
             return Err(bad(format!("skin_m = {}, valid range > 0 m", pr.skin_m)));
+        }
+        for account in [DAMPING, FRICTION, WALL_WORK] {
+            state.ledger.register(account);
         }
         let mats = &state.materials;
         if mats.is_empty() {

@@ -69,7 +69,8 @@ impl Stage for Leapfrog {
         ]
     }
 
-    fn setup(&mut self, _state: &mut State) -> Result<(), StageError> {
+    fn setup(&mut self, state: &mut State) -> Result<(), StageError> {
+        state.ledger.register(crate::energy::LOCAL_DAMPING);
         if !(0.0..1.0).contains(&self.local_damping) {
             return Err(StageError::Setup {
                 stage: self.name().into(),
@@ -153,7 +154,7 @@ impl Stage for Leapfrog {
             })
             .collect();
         for (work, _) in &results {
-            state.ledger.local_damping_j += work;
+            state.ledger.add(crate::energy::LOCAL_DAMPING, *work);
         }
         if let Some(i) = results.iter().find_map(|r| r.1) {
             let p = &state.particles;

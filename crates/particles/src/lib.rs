@@ -35,6 +35,7 @@
 #![warn(missing_docs)]
 
 mod contact;
+pub mod energy;
 mod integrate;
 pub mod law;
 pub mod law_x2;
@@ -56,6 +57,7 @@ pub(crate) fn test_uniform(seed: u64) -> impl FnMut() -> f64 {
 }
 
 pub use contact::{LinearContact, LinearContactParams, WallContacts};
+pub use energy::{DAMPING, FRICTION, LOCAL_DAMPING, WALL_WORK};
 pub use integrate::{Gravity, Leapfrog};
 
 use hfdem_core::{Pipeline, PipelineError, Stage, State, TimeStepControl};

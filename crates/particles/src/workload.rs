@@ -1,4 +1,4 @@
-//! The "dense dry packing" benchmark workload of `BENCHMARKS.md` (the `cargo xtask bench` dry rows).
+//! The "dense dry packing" benchmark workload of `docs/benchmarks.md#2-dense-dry-packing` (the `cargo xtask bench` dry rows).
 //!
 //! | item | value (see [`DenseBedConfig::default`]) |
 //! |---|---|
@@ -35,10 +35,8 @@ use hfdem_core::{
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::io::{self, Read, Write};
-use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::Arc;
 
-/// Parameters of the dense dry packing; [`Default`] is the `BENCHMARKS.md` workload.
+/// Parameters of the dense dry packing; [`Default`] is the workload of `docs/benchmarks.md#2-dense-dry-packing`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DenseBedConfig {
     /// Seed of the radius stream (ChaCha8).
@@ -258,7 +256,6 @@ pub struct DenseBed {
     pub state: State,
     /// The dry pipeline, with a fixed time step.
     pub pipeline: Pipeline,
-    rebuilds: Arc<AtomicU64>,
 }
 
 impl std::fmt::Debug for DenseBed {
@@ -339,13 +336,12 @@ impl DenseBed {
         copies: usize,
         mut state: State,
     ) -> Result<Self, PipelineError> {
-        let (pipeline, rebuilds) = build_pipeline(&config, &mut state)?;
+        let pipeline = build_pipeline(&config, &mut state)?;
         Ok(Self {
             config,
             copies,
             state,
             pipeline,
-            rebuilds,
         })
     }
 
@@ -399,7 +395,9 @@ impl DenseBed {
 
     /// Neighbour-list rebuilds since the pipeline was built (its set-up build included).
     pub fn rebuilds(&self) -> u64 {
-        self.rebuilds.load(Ordering::Relaxed)
+        self.pipeline
+            .find::<LinearContact>()
+            .map_or(0, LinearContact::rebuilds)
     }
 
     /// Number of particles.
@@ -452,20 +450,14 @@ pub fn coordination_number(state: &State) -> f64 {
     2.0 * touching as f64 / n as f64
 }
 
-/// The dry pipeline (gravity, linear contact, undamped leapfrog) and its rebuild counter.
-fn build_pipeline(
-    config: &DenseBedConfig,
-    state: &mut State,
-) -> Result<(Pipeline, Arc<AtomicU64>), PipelineError> {
-    let contact = LinearContact::new(config.contact_params());
-    let rebuilds = contact.rebuild_counter();
+/// The dry pipeline (gravity, linear contact, undamped leapfrog).
+fn build_pipeline(config: &DenseBedConfig, state: &mut State) -> Result<Pipeline, PipelineError> {
     let stages: Vec<Box<dyn Stage>> = vec![
         Box::new(Gravity),
-        Box::new(contact),
+        Box::new(LinearContact::new(config.contact_params())),
         Box::new(Leapfrog::default()),
     ];
-    let pipeline = Pipeline::build(stages, TimeStepControl::Fixed(config.dt_s), state)?;
-    Ok((pipeline, rebuilds))
+    Pipeline::build(stages, TimeStepControl::Fixed(config.dt_s), state)
 }
 
 /// The state of `copies` mirrored copies of a snapshot (see [`DenseBed::tiled`]): the config,

@@ -311,7 +311,7 @@ fn isolated_frictional_clouds_conserve_linear_and_angular_momentum() {
         let mut s = slipping.borrow_mut();
         s.0 += 1;
         s.1 += touched as usize;
-        s.2 += (state.ledger.friction_j > 0.0) as usize;
+        s.2 += (state.ledger.value(hfdem_particles::FRICTION) > 0.0) as usize;
         Ok(vec![
             ("linear error / tolerance", p_rel / MOMENTUM_TOL),
             ("angular error / tolerance", l_rel / MOMENTUM_TOL),
@@ -403,8 +403,8 @@ fn energy_error(c: &Cloud, refine: usize) -> (f64, f64, bool) {
         worst = worst.max((e - e0).abs() / e0);
         touched |= state.contacts.active_count() > 0;
     }
-    assert_eq!(state.ledger.friction_j, 0.0);
-    assert_eq!(state.ledger.damping_j, 0.0);
+    assert_eq!(state.ledger.value(hfdem_particles::FRICTION), 0.0);
+    assert_eq!(state.ledger.value(hfdem_particles::DAMPING), 0.0);
     (worst, omega2 * h * h, touched)
 }
 

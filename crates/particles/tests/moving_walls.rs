@@ -63,7 +63,7 @@ fn a_moving_piston_pushes_a_particle_and_the_wall_work_equals_its_kinetic_energy
     );
     assert!(v.y.abs() < 1e-12);
     let ke = state.kinetic_energy_j();
-    let w = state.ledger.wall_work_j;
+    let w = state.ledger.value(hfdem_particles::WALL_WORK);
     assert!(
         (w - ke).abs() < 5e-3 * ke,
         "wall work {w} vs kinetic energy {ke}"

@@ -120,6 +120,16 @@ impl ParticleFrame {
     }
 }
 
+/// The ledger accounts that [`Scalars`] carries as fields of their own.
+const NAMED_ENERGIES: [&str; 6] = [
+    "damping_j",
+    "friction_j",
+    "local_damping_j",
+    "wall_work_j",
+    "lubrication_j",
+    "bond_broken_j",
+];
+
 /// Monitored scalars (`/scalars`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -159,6 +169,10 @@ pub struct Scalars {
     /// Shear micro-cracks so far. Reads as 0 from older recordings.
     #[serde(default)]
     pub shear_cracks: u64,
+    /// Every other account of the energy ledger, by name, J (the accounts of physics crates
+    /// beyond the six above, e.g. heat or drag work); empty in older recordings.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub other_energies_j: BTreeMap<String, f64>,
     /// Force of the particles on each wall, N.
     pub wall_reactions_n: Vec<[f64; 2]>,
 }
@@ -175,14 +189,20 @@ impl Scalars {
             dt_s: state.clock.dt_s,
             kinetic_energy_j: state.kinetic_energy_j(),
             active_contacts: state.contacts.active_count() as u64,
-            damping_j: l.damping_j,
-            friction_j: l.friction_j,
-            local_damping_j: l.local_damping_j,
-            wall_work_j: l.wall_work_j,
-            lubrication_j: l.lubrication_j,
-            bond_broken_j: l.bond_broken_j,
+            damping_j: l.get("damping_j"),
+            friction_j: l.get("friction_j"),
+            local_damping_j: l.get("local_damping_j"),
+            wall_work_j: l.get("wall_work_j"),
+            lubrication_j: l.get("lubrication_j"),
+            bond_broken_j: l.get("bond_broken_j"),
             tensile_cracks: cracks.tensile,
             shear_cracks: cracks.shear,
+            other_energies_j: l
+                .entries()
+                .iter()
+                .filter(|e| !NAMED_ENERGIES.contains(&e.account.name))
+                .map(|e| (e.account.name.to_string(), e.value_j))
+                .collect(),
             wall_reactions_n: state
                 .walls
                 .list
@@ -598,6 +618,14 @@ impl Drop for Recorder {
 /// A recorder shared between the stage of each sub-run and the runner.
 pub type SharedRecorder = Arc<Mutex<Recorder>>;
 
+/// Stage events go to `/events` (a [`SharedRecorder`] is a sink too, through the core's
+/// `Arc<Mutex<_>>` impl).
+impl hfdem_core::EventSink for Recorder {
+    fn event(&mut self, time_s: f64, event: &serde_json::Value) -> Result<(), String> {
+        Recorder::event(self, time_s, event).map_err(|e| e.to_string())
+    }
+}
+
 /// The recording stage: writes a frame when the pipeline is built and every `every_steps` steps.
 /// Phase `Monitor`; reads the whole state, writes nothing in it.
 #[derive(Debug)]
@@ -636,6 +664,8 @@ impl Stage for RecordStage {
             Access::Read(Field::Kinematics),
             Access::Read(Field::Contacts),
             Access::Read(Field::Walls),
+            Access::Read(Field::WallReactions),
+            Access::Read(Field::Cracks),
             Access::Read(Field::Ledger),
         ]
     }
@@ -857,7 +887,12 @@ mod tests {
     fn every_message_validates_against_its_schema() {
         let path = tmp("schemas");
         let mut s = state();
-        s.ledger.bond_broken_j = 2.5e-7;
+        s.ledger.set(
+            hfdem_core::EnergyAccount::dissipated("bond_broken_j"),
+            2.5e-7,
+        );
+        s.ledger
+            .set(hfdem_core::EnergyAccount::heat("conducted_j"), -1.5e-3);
         s.cracks.push(crack(0, hfdem_core::CrackKind::Shear));
         let mut r = Recorder::create(&path, &serde_json::json!({"case": "test"})).unwrap();
         r.frame(&s).unwrap();
@@ -896,8 +931,12 @@ mod tests {
         use hfdem_core::CrackKind::{Shear, Tensile};
         let path = tmp("ledger-cracks");
         let mut s = state();
-        s.ledger.lubrication_j = 1.0 / 3.0 * 1e-9;
-        s.ledger.bond_broken_j = 1.0 / 7.0 * 1e-6;
+        let lubrication = hfdem_core::EnergyAccount::dissipated("lubrication_j");
+        let broken = hfdem_core::EnergyAccount::dissipated("bond_broken_j");
+        let heat = hfdem_core::EnergyAccount::heat("conducted_j");
+        s.ledger.set(lubrication, 1.0 / 3.0 * 1e-9);
+        s.ledger.set(broken, 1.0 / 7.0 * 1e-6);
+        s.ledger.set(heat, 1.0 / 9.0);
         for (k, kind) in [Tensile, Shear, Tensile, Tensile, Shear, Tensile]
             .into_iter()
             .enumerate()
@@ -912,12 +951,13 @@ mod tests {
         let got = &back.scalars[0];
         assert_eq!(
             got.lubrication_j.to_bits(),
-            s.ledger.lubrication_j.to_bits()
+            s.ledger.value(lubrication).to_bits()
         );
         assert_eq!(
             got.bond_broken_j.to_bits(),
-            s.ledger.bond_broken_j.to_bits()
+            s.ledger.value(broken).to_bits()
         );
+        assert_eq!(got.other_energies_j["conducted_j"], 1.0 / 9.0);
         assert_eq!((got.tensile_cracks, got.shear_cracks), (4, 2));
         assert_eq!(got, &Scalars::of(&s, 0));
         // a message of a recording made before the fields existed still reads (as 0)
@@ -927,6 +967,7 @@ mod tests {
             "bond_broken_j",
             "tensile_cracks",
             "shear_cracks",
+            "other_energies_j",
         ] {
             assert!(old.as_object_mut().unwrap().remove(f).is_some(), "{f}");
         }

@@ -463,7 +463,7 @@ pub struct Ucs {
     pub with_tension: bool,
     /// Grip depth of that tension test, largest radii (> 0).
     pub grip_depth_radii: f64,
-    /// The 2D parallel-bond range of `UCS / sigma_t` (PHYSICS.md: about 4-8), (low, high).
+    /// The 2D parallel-bond range of `UCS / sigma_t` (`docs/physics.md#bonded-rock-lab-tests`: about 4-8), (low, high).
     pub ucs_over_tension_range: (f64, f64),
     /// Quasi-static check: the first seed is compressed again at this fraction of
     /// `strain_rate_1_s`, in (0, 1) (0: no check; default 0.5). Its UCS and E must agree with

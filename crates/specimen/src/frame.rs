@@ -20,7 +20,6 @@
 use hfdem_core::{
     closest_on_segment, series, Access, DVec2, Field, Phase, Stage, StageError, State, Wall, WallId,
 };
-use std::sync::{Arc, Mutex};
 
 /// Two facing walls of one axis: `low` (left or bottom, facing +axis) and `high`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -189,29 +188,12 @@ pub fn read_frame(state: &State, walls: &FrameWalls, reference_m: DVec2) -> Fram
     }
 }
 
-/// The frame's controls, shared between the stage inside a pipeline and the driver that changes
-/// them between phases of a test (genesis, confinement, loading).
-#[derive(Debug, Clone, Default)]
-pub struct FrameHandle(Arc<Mutex<[AxisControl; 2]>>);
-
-impl FrameHandle {
-    /// Sets the control of the x axis (0) or the y axis (1).
-    pub fn set(&self, axis: usize, control: AxisControl) {
-        self.0.lock().unwrap_or_else(|e| e.into_inner())[axis] = control;
-    }
-
-    /// The controls of both axes.
-    pub fn get(&self) -> [AxisControl; 2] {
-        *self.0.lock().unwrap_or_else(|e| e.into_inner())
-    }
-}
-
 /// The load-frame stage (see the module docs).
 #[derive(Debug, Clone)]
 pub struct LoadFrame {
     walls: FrameWalls,
     reference_m: DVec2,
-    handle: FrameHandle,
+    controls: [AxisControl; 2],
     /// Servo gain factor alpha (PFC: 0.5), in (0, 1].
     pub servo_alpha: f64,
     near: NearWalls,
@@ -240,21 +222,28 @@ impl LoadFrame {
         Self {
             walls,
             reference_m,
-            handle: FrameHandle::default(),
+            controls: [AxisControl::default(); 2],
             servo_alpha: 0.5,
             near: NearWalls::default(),
         }
     }
 
-    /// The shared handle of the controls (keep a clone to steer the test).
-    pub fn handle(&self) -> FrameHandle {
-        self.handle.clone()
+    /// The same frame with both axes under `controls` (x, y).
+    pub fn with_controls(mut self, controls: [AxisControl; 2]) -> Self {
+        self.controls = controls;
+        self
     }
 
-    /// Uses an existing handle (so that a driver keeps one handle across sub-runs).
-    pub fn with_handle(mut self, handle: FrameHandle) -> Self {
-        self.handle = handle;
-        self
+    /// Sets the control of the x axis (0) or the y axis (1); a driver steering a test between
+    /// steps reaches the stage in its pipeline through the key it got when listing it
+    /// ([`hfdem_core::Pipeline::get_mut`]).
+    pub fn set(&mut self, axis: usize, control: AxisControl) {
+        self.controls[axis] = control;
+    }
+
+    /// The controls of both axes (x, y).
+    pub fn controls(&self) -> [AxisControl; 2] {
+        self.controls
     }
 
     /// Refreshes the near-wall lists when they are due (see [`NearWalls`]).
@@ -369,7 +358,7 @@ impl Stage for LoadFrame {
     }
 
     fn run(&mut self, state: &mut State) -> Result<(), StageError> {
-        let controls = self.handle.get();
+        let controls = self.controls;
         let dt = state.clock.dt_s;
         if controls
             .iter()

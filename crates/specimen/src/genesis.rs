@@ -1,4 +1,4 @@
-//! PFC-style material genesis (Potyondy & Cundall 2004, sec. 3.1; PHYSICS.md section 3):
+//! PFC-style material genesis (Potyondy & Cundall 2004, sec. 3.1; `docs/physics.md#genesis`):
 //!
 //! 1. **fill**: radii drawn from the distribution until their area is `(1 - n) W H` (`n` the
 //!    target porosity), placed at half size at random non-overlapping positions in the box;
@@ -43,11 +43,11 @@
 //! `k_n = 2 E_c t` (`t = 1 m`, so that two particles in series give `E_c t`), `k_s = k_n / 2.5`,
 //! no friction; the walls get the same `k_n`.
 
-use crate::frame::{read_frame, AxisControl, FrameHandle, FrameWalls, LoadFrame};
+use crate::frame::{read_frame, AxisControl, FrameWalls, LoadFrame};
 use crate::radii::RadiusDistribution;
 use hfdem_core::{
-    DVec2, Material, ParticleShape, ParticleSpec, Pipeline, Stage, State, TimeStepControl,
-    BOND_THICKNESS_M,
+    DVec2, Material, ParticleShape, ParticleSpec, Pipeline, StageKey, StageList, State,
+    TimeStepControl, BOND_THICKNESS_M,
 };
 use hfdem_particles::{Leapfrog, LinearContact, LinearContactParams};
 use rand::{Rng, SeedableRng};
@@ -59,7 +59,7 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub enum StressInstall {
     /// The four walls, under servo control, back off until the packing carries `sigma_0` in
-    /// equilibrium (PHYSICS.md section 3: "install a small isotropic stress with servo walls").
+    /// equilibrium (`docs/physics.md#genesis`, step 3: a small isotropic stress installed by servo walls).
     /// Boxes of a few thousand disks do not settle this way (2,051 did, 4,660 did not): use
     /// `Shrink`.
     #[default]
@@ -451,7 +451,10 @@ const SHRINK_ROUNDS: usize = 25;
 struct Run {
     state: State,
     walls: FrameWalls,
-    handle: FrameHandle,
+    /// The frame's controls for the next pipeline.
+    controls: [AxisControl; 2],
+    /// The frame stage of the pipeline last built.
+    frame: Option<StageKey<LoadFrame>>,
     steps: u64,
     skin_m: f64,
     /// Product of the shrink factors so far (1 before any shrink).
@@ -460,17 +463,17 @@ struct Run {
 
 impl Run {
     fn pipeline(&mut self, phase: &'static str) -> Result<Pipeline, GenesisError> {
-        let stages: Vec<Box<dyn Stage>> = vec![
-            Box::new(LinearContact::new(LinearContactParams {
-                skin_m: self.skin_m,
-                ..Default::default()
-            })),
-            Box::new(Leapfrog {
-                local_damping: GENESIS_LOCAL_DAMPING,
-                ..Leapfrog::default()
-            }),
-            Box::new(LoadFrame::new(self.walls, DVec2::ZERO).with_handle(self.handle.clone())),
-        ];
+        let mut stages = StageList::new();
+        stages.add(LinearContact::new(LinearContactParams {
+            skin_m: self.skin_m,
+            ..Default::default()
+        }));
+        stages.add(Leapfrog {
+            local_damping: GENESIS_LOCAL_DAMPING,
+            ..Leapfrog::default()
+        });
+        self.frame =
+            Some(stages.add(LoadFrame::new(self.walls, DVec2::ZERO).with_controls(self.controls)));
         let control = TimeStepControl::Auto {
             safety_factor: 0.5,
             every_steps: 50,
@@ -543,8 +546,7 @@ impl Run {
         phase: &'static str,
     ) -> Result<(), GenesisError> {
         let target = p.isotropic_stress_pa;
-        self.handle.set(0, AxisControl::Hold);
-        self.handle.set(1, AxisControl::Hold);
+        self.controls = [AxisControl::Hold; 2];
         for _ in 0..SHRINK_ROUNDS {
             let mut pipe = self.pipeline(phase)?;
             self.relax(&mut pipe, 1e-2, 200, 4000, phase)?;
@@ -581,19 +583,20 @@ impl Run {
         Ok(())
     }
 
-    /// Puts both axes under the isotropic servo to `sigma_0`.
-    fn set_servo(&mut self, p: &GenesisParams) {
+    /// Puts both axes of the frame in `pipe` under the isotropic servo to `sigma_0`.
+    fn set_servo(&mut self, pipe: &mut Pipeline, p: &GenesisParams) {
         // at most 0.2 % of the smallest radius per step at the walls
         let max_rate = 0.004 * p.radii.min_radius_m
             / (self.state.clock.dt_s.max(1e-300) * p.width_m.max(p.height_m));
-        for axis in 0..2 {
-            self.handle.set(
-                axis,
-                AxisControl::ServoMean {
-                    stress_pa: p.isotropic_stress_pa,
-                    max_strain_rate_1_s: max_rate,
-                },
-            );
+        self.controls = [AxisControl::ServoMean {
+            stress_pa: p.isotropic_stress_pa,
+            max_strain_rate_1_s: max_rate,
+        }; 2];
+        if let Some(frame) = self.frame {
+            let f = pipe.get_mut(frame);
+            for (axis, &c) in self.controls.iter().enumerate() {
+                f.set(axis, c);
+            }
         }
     }
 
@@ -605,7 +608,7 @@ impl Run {
         p: &GenesisParams,
         max: u64,
     ) -> Result<(), GenesisError> {
-        self.set_servo(p);
+        self.set_servo(pipe, p);
         let target = p.isotropic_stress_pa;
         let block = 50;
         let mut done = 0;
@@ -681,7 +684,8 @@ pub fn generate(
     let mut run = Run {
         state,
         walls,
-        handle: FrameHandle::default(),
+        controls: [AxisControl::default(); 2],
+        frame: None,
         steps: 0,
         skin_m: 0.2 * p.radii.min_radius_m,
         shrunk: 1.0,
@@ -711,8 +715,7 @@ pub fn generate(
     let rounds = 25;
     // the walls stand still while floaters grow (step 3's means bring the stress back
     // afterwards)
-    run.handle.set(0, AxisControl::Hold);
-    run.handle.set(1, AxisControl::Hold);
+    run.controls = [AxisControl::Hold; 2];
     let floaters_before = contact_counts(&run.state)
         .iter()
         .filter(|&&c| c < p.min_contacts)

@@ -2,12 +2,12 @@
 //!
 //! | item | kind | what | source |
 //! |---|---|---|---|
-//! | [`generate`] | set-up | PFC material genesis: fill, radius expansion to a target porosity, isotropic stress installed by servo walls (or first a uniform shrink of the radii, `StressInstall::Shrink`), floater elimination | Potyondy & Cundall 2004, sec. 3.1; PHYSICS.md sec. 3 |
+//! | [`generate`] | set-up | PFC material genesis: fill, radius expansion to a target porosity, isotropic stress installed by servo walls (or first a uniform shrink of the radii, `StressInstall::Shrink`), floater elimination | Potyondy & Cundall 2004, sec. 3.1; `docs/physics.md#genesis` |
 //! | [`SpecimenFile`], [`load_or_generate`] | file | a packing saved once, versioned, checked against the genesis parameters that made it | — |
 //! | [`LoadFrame`] | stage, phase Monitor | two pairs of walls: held, closing at a speed (platens), or servo-controlled to a stress | PFC2D wall servo (Itasca); Potyondy & Cundall 2004 |
 //! | [`read_frame`] | measurement | wall stresses `sigma = F / L` (t = 1 m) and the frame size | — |
 //! | [`RadiusDistribution`] | set-up | uniform or truncated-normal radii between `R_min` and `R_max` | thesis Table 2 |
-//! | [`workload::BondedSpecimen`] | benchmark | the bonded specimen of `BENCHMARKS.md`: mirrored genesis tiles, sorted into strips, bonded, under servo walls (`cargo xtask bench`, bonded rows) | BENCHMARKS.md |
+//! | [`workload::BondedSpecimen`] | benchmark | the bonded specimen of `docs/benchmarks.md#3-bonded-specimen`: mirrored genesis tiles, sorted into strips, bonded, under servo walls (`cargo xtask bench`, bonded rows) | `docs/benchmarks.md#3-bonded-specimen` |
 //!
 //! ## Data
 //!
@@ -38,9 +38,7 @@ pub use file::{
     load_or_generate, SpecimenError, SpecimenFile, SpecimenSource, SPECIMEN_FORMAT,
     SPECIMEN_VERSION,
 };
-pub use frame::{
-    read_frame, AxisControl, FrameHandle, FrameReading, FrameWalls, LoadFrame, WallPair,
-};
+pub use frame::{read_frame, AxisControl, FrameReading, FrameWalls, LoadFrame, WallPair};
 pub use genesis::{
     contact_counts, generate, unbalanced_force_ratio, GenesisError, GenesisParams, GenesisPhase,
     PackedDisk, Packing, StressInstall,

@@ -1,4 +1,4 @@
-//! The "bonded specimen" benchmark workload of `BENCHMARKS.md` (`cargo xtask bench`, bonded rows).
+//! The "bonded specimen" benchmark workload of `docs/benchmarks.md#3-bonded-specimen` (`cargo xtask bench`, bonded rows).
 //!
 //! | item | value ([`BondedSpecimenConfig::default`]) |
 //! |---|---|
@@ -13,17 +13,15 @@
 //! file when there is one ([`load_or_generate`]) and writes it otherwise.
 
 use crate::file::{load_or_generate, SpecimenSource};
-use crate::frame::{AxisControl, FrameHandle, FrameWalls, LoadFrame};
+use crate::frame::{AxisControl, FrameWalls, LoadFrame};
 use crate::genesis::{GenesisParams, PackedDisk, Packing};
 use crate::radii::RadiusDistribution;
 use hfdem_bonds::{
     install_bonds_removing_loose, InstallOptions, ParallelBondParams, ParallelBonds,
 };
-use hfdem_core::{DVec2, Material, Pipeline, Stage, State, TimeStepControl, BOND_THICKNESS_M};
+use hfdem_core::{DVec2, Material, Pipeline, StageList, State, TimeStepControl, BOND_THICKNESS_M};
 use hfdem_particles::{Leapfrog, LinearContact, LinearContactParams};
 use std::path::Path;
-use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::Arc;
 
 /// Parameters of the bonded benchmark specimen.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -192,7 +190,6 @@ pub struct BondedSpecimen {
     pub tile_disks: usize,
     /// Kinetic energy when built, J.
     pub initial_kinetic_energy_j: f64,
-    rebuilds: Arc<AtomicU64>,
 }
 
 impl std::fmt::Debug for BondedSpecimen {
@@ -243,30 +240,26 @@ impl BondedSpecimen {
         let hi = lo + packing.box_size_m;
         let rmax = s.particles.max_radius();
         let walls = FrameWalls::add_box(&mut s, lo, hi, 4.0 * rmax, 1);
-        let handle = FrameHandle::default();
-        let contact = LinearContact::new(LinearContactParams {
+        let mut stages = StageList::new();
+        stages.add(LinearContact::new(LinearContactParams {
             skin_m: 0.2 * s.particles.min_radius(),
             ..Default::default()
+        }));
+        stages.add(ParallelBonds::new());
+        stages.add(Leapfrog {
+            local_damping: config.local_damping,
+            ..Default::default()
         });
-        let rebuilds = contact.rebuild_counter();
-        let stages: Vec<Box<dyn Stage>> = vec![
-            Box::new(contact),
-            Box::new(ParallelBonds::new()),
-            Box::new(Leapfrog {
-                local_damping: config.local_damping,
-                ..Default::default()
-            }),
-            Box::new(LoadFrame::new(walls, packing.box_size_m).with_handle(handle.clone())),
-        ];
+        let frame = stages.add(LoadFrame::new(walls, packing.box_size_m));
         let control = TimeStepControl::Auto {
             safety_factor: config.safety_factor,
             every_steps: 100,
         };
-        let pipeline = Pipeline::build(stages, control, &mut s).map_err(|e| e.to_string())?;
+        let mut pipeline = Pipeline::build(stages, control, &mut s).map_err(|e| e.to_string())?;
         // the walls may move by 0.2 % of the smallest radius per step at most
         let cap = 0.002 * s.particles.min_radius() / s.clock.dt_s.max(1e-300);
         for axis in 0..2 {
-            handle.set(
+            pipeline.get_mut(frame).set(
                 axis,
                 AxisControl::Servo {
                     stress_pa: config.confinement_pa,
@@ -280,13 +273,14 @@ impl BondedSpecimen {
             state: s,
             pipeline,
             tile_source,
-            rebuilds,
         })
     }
 
     /// Neighbour-list rebuilds of the contact stage so far.
     pub fn rebuilds(&self) -> u64 {
-        self.rebuilds.load(Ordering::Relaxed)
+        self.pipeline
+            .find::<LinearContact>()
+            .map_or(0, LinearContact::rebuilds)
     }
 
     /// Kinetic energy now over the kinetic energy when built.

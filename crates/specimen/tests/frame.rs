@@ -107,7 +107,6 @@ fn platens_measure_the_lattice_modulus() {
     let walls = FrameWalls::add_platens(&mut state, lo.x - 0.01, hi.x + 0.01, lo.y, hi.y, 1);
     let size = hi - lo;
     let frame = LoadFrame::new(walls, size);
-    let handle = frame.handle();
     // the lateral strain from the outer columns' centres
     let n = state.particles.len();
     let left: Vec<usize> = (0..rows).map(|r| r * cols).collect();
@@ -133,7 +132,7 @@ fn platens_measure_the_lattice_modulus() {
     let w0 = width(&state);
     let g0 = height(&state);
     let h0 = size.y;
-    handle.set(
+    pipe.find_mut::<LoadFrame>().unwrap().set(
         1,
         AxisControl::Close {
             closing_speed_m_s: 0.05 * h0,
@@ -171,11 +170,10 @@ fn servo_walls_hold_the_target_stress() {
     let walls = FrameWalls::add_box(&mut state, lo, hi, 0.005, 1);
     let size = hi - lo;
     let frame = LoadFrame::new(walls, size);
-    let handle = frame.handle();
     let mut pipe = pipeline(&mut state, frame, 0.7);
     let dt = state.clock.dt_s;
     for axis in 0..2 {
-        handle.set(
+        pipe.find_mut::<LoadFrame>().unwrap().set(
             axis,
             AxisControl::Servo {
                 stress_pa: 1e6,

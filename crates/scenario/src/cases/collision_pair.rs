@@ -11,6 +11,7 @@ use crate::error::ScenarioError;
 use crate::format::{CollisionPair, Scenario};
 use crate::report::{CaseOutcome, Metric};
 use hfdem_core::{cross, fingerprint, DVec2, ParticleSpec};
+use hfdem_particles::{DAMPING, FRICTION};
 
 /// Runs the collision.
 pub fn run(
@@ -88,7 +89,7 @@ pub fn run(
     let dl = (state.angular_momentum() - l0).abs() / l_scale;
     let ke1 = state.kinetic_energy_j();
     let led = state.ledger;
-    let balance = (ke0 - ke1 - led.damping_j - led.friction_j) / ke0;
+    let balance = (ke0 - ke1 - led.value(DAMPING) - led.value(FRICTION)) / ke0;
     let out = CaseOutcome {
         steps: state.clock.step,
         sim_time_s: state.clock.time_s,
@@ -119,8 +120,8 @@ pub fn run(
                 s.energy_tolerance,
             ),
             Metric::info("kinetic energy lost / KE0", "-", (ke0 - ke1) / ke0),
-            Metric::info("damping work / KE0", "-", led.damping_j / ke0),
-            Metric::info("friction work / KE0", "-", led.friction_j / ke0),
+            Metric::info("damping work / KE0", "-", led.value(DAMPING) / ke0),
+            Metric::info("friction work / KE0", "-", led.value(FRICTION) / ke0),
         ],
         series: vec![],
         figures: vec![],

@@ -4,7 +4,7 @@ use crate::error::ScenarioError;
 use crate::format::{Scenario, Setup};
 use crate::report::{log_grid, CaseOutcome, CurveStyle, Figure};
 use hfdem_core::{
-    Access, Phase, Pipeline, PipelineError, Stage, StageError, State, TimeStepControl,
+    Access, Phase, Pipeline, PipelineError, Stage, StageError, StageList, State, TimeStepControl,
 };
 use hfdem_particles::{Gravity, Leapfrog, LinearContact, LinearContactParams};
 use hfdem_record::{RecordStage, SharedRecorder};
@@ -140,9 +140,10 @@ pub fn dry(
 pub fn build(
     sc: &Scenario,
     state: &mut State,
-    mut stages: Vec<Box<dyn Stage>>,
+    stages: impl Into<StageList>,
     ctx: &mut CaseContext,
 ) -> Result<Pipeline, ScenarioError> {
+    let mut stages: StageList = stages.into();
     if let Some(rec) = &ctx.recorder {
         if ctx.runs > 0 {
             rec.lock().unwrap_or_else(|e| e.into_inner()).next_run();

@@ -66,7 +66,7 @@ use hfdem_core::{fingerprint_all, DVec2, ParticleSpec, Particles, Stage, State, 
 use hfdem_lubrication::drag::terminal_speed;
 use hfdem_lubrication::film::rigid_sphere_log_factor;
 use hfdem_lubrication::{
-    DragLaw, Lubrication, LubricationParams, QuiescentDrag, QuiescentDragParams,
+    DragLaw, Lubrication, LubricationParams, QuiescentDrag, QuiescentDragParams, FLUID_DRAG,
 };
 use hfdem_particles::{Gravity, Leapfrog, LinearContact, LinearContactParams};
 use std::f64::consts::PI;
@@ -594,19 +594,17 @@ fn drop(
         stages.push(Box::new(Lubrication::new(f)));
     }
     // after every other force stage: the implicit drag acts on the end-of-step velocity
-    let meter = drag.map(|d| {
-        let stage = QuiescentDrag::new(d);
-        let meter = stage.work_meter();
-        stages.push(Box::new(stage));
-        meter
-    });
+    if let Some(d) = drag {
+        stages.push(Box::new(QuiescentDrag::new(d)));
+    }
     stages.push(Box::new(Leapfrog {
         local_damping: sc.integrator.local_damping,
         ..Leapfrog::default()
     }));
     let mut pipe = build(sc, &mut state, stages, ctx)?;
     let impact_energy = 0.5 * geo.m * v_imp * v_imp;
-    let drag_share = || meter.as_ref().map_or(0.0, |m| m.get_j() / impact_energy);
+    // the drag's work so far (0 without drag: nothing books the account)
+    let drag_share = |st: &State| st.ledger.value(FLUID_DRAG) / impact_energy;
     let gap = |st: &State| st.particles.position[0].dot(up) - r;
     let upward = |st: &State| st.particles.velocity[0].dot(up);
     let mut last_in: Option<f64> = None;
@@ -619,14 +617,14 @@ fn drop(
         tot.out.dt_bound = state.clock.dt_bound.clone();
         tot.finals.push(state.particles.clone());
     };
-    let result = |v_in: f64, e_v: f64, e_h: f64| Drop {
+    let result = |now: &State, v_in: f64, e_v: f64, e_h: f64| Drop {
         mu,
         st,
         v_imp,
         v_in,
         e_v,
         e_h,
-        drag_share: drag_share(),
+        drag_share: drag_share(now),
     };
     let flight = flight && drag.is_none();
     for _ in 0..MAX_STEPS {
@@ -664,18 +662,28 @@ fn drop(
                 } else {
                     f64::NAN
                 };
-                return Ok(result(v_in, e_v, e_h));
+                return Ok(result(&state, v_in, e_v, e_h));
             }
             if touched && y > 0.0 && y < edge && u < ARREST_FRACTION * v_in {
                 // rose out of contact but falls back inside the shell, or leaves it at under 1e-3
                 // of the impact speed (film and gravity only slow it further): no rebound
                 finish(&state, tot);
-                return Ok(result(v_in, 0.0, if flight { 0.0 } else { f64::NAN }));
+                return Ok(result(
+                    &state,
+                    v_in,
+                    0.0,
+                    if flight { 0.0 } else { f64::NAN },
+                ));
             }
             if !touched && -u < ARREST_FRACTION * v_in {
                 // stopped by the film before touching
                 finish(&state, tot);
-                return Ok(result(v_in, 0.0, if flight { 0.0 } else { f64::NAN }));
+                return Ok(result(
+                    &state,
+                    v_in,
+                    0.0,
+                    if flight { 0.0 } else { f64::NAN },
+                ));
             }
         }
         pipe.step(&mut state).map_err(pipeline_error)?;

@@ -41,7 +41,7 @@ use crate::report::{CaseOutcome, Metric, Series};
 use hfdem_core::{fingerprint_all, DVec2, ParticleSpec, Particles, Stage, State};
 use hfdem_lubrication::film::{reduced_radius, rigid_sphere_log_factor};
 use hfdem_lubrication::{
-    DragLaw, Lubrication, LubricationParams, QuiescentDrag, QuiescentDragParams,
+    DragLaw, Lubrication, LubricationParams, QuiescentDrag, QuiescentDragParams, FLUID_DRAG,
 };
 use hfdem_particles::{Leapfrog, LinearContact, LinearContactParams};
 use std::f64::consts::PI;
@@ -377,24 +377,22 @@ fn collide(
     }
     // with the fluid's drag, after every other force stage (the implicit drag acts on the
     // end-of-step velocity); no gravity, so no buoyancy
-    let meter = film.filter(|_| s.fluid_drag).map(|f| {
-        let stage = QuiescentDrag::new(QuiescentDragParams {
+    if let Some(f) = film.filter(|_| s.fluid_drag) {
+        stages.push(Box::new(QuiescentDrag::new(QuiescentDragParams {
             viscosity_pa_s: f.viscosity_pa_s,
             fluid_density_kg_m3: s.fluid_density_kg_m3,
             law: DragLaw::SchillerNaumann,
             buoyancy: false,
-        });
-        let meter = stage.work_meter();
-        stages.push(Box::new(stage));
-        meter
-    });
+        })));
+    }
     stages.push(Box::new(Leapfrog {
         local_damping: sc.integrator.local_damping,
         ..Leapfrog::default()
     }));
     let mut pipe = build(sc, &mut state, stages, ctx)?;
     let approach_energy = 0.5 * pair.m_star * v * v;
-    let drag_share = || meter.as_ref().map_or(0.0, |m| m.get_j() / approach_energy);
+    // the drag's work so far (0 without drag: nothing books the account)
+    let drag_share = |st: &State| st.ledger.value(FLUID_DRAG) / approach_energy;
     let probe = |st: &State| {
         let p = &st.particles;
         (
@@ -409,12 +407,12 @@ fn collide(
         tot.out.dt_bound = state.clock.dt_bound.clone();
         tot.finals.push(state.particles.clone());
     };
-    let done = |e: f64| Collision {
+    let done = |now: &State, e: f64| Collision {
         mu,
         st,
         v,
         e,
-        drag_share: drag_share(),
+        drag_share: drag_share(now),
     };
     let mut u_in: Option<f64> = None;
     let (mut inside, mut touched) = (false, false);
@@ -438,7 +436,7 @@ fn collide(
                 pipe.step(&mut state).map_err(pipeline_error)?;
                 let u_out = probe(&state).1;
                 finish(&state, tot);
-                return Ok(done(u_out / u_in));
+                return Ok(done(&state, u_out / u_in));
             }
             // no rebound: closing again inside the shell, stopped by the film before contact, or
             // separating inside the shell at under 1e-3 of the approach speed (the film only slows
@@ -447,7 +445,7 @@ fn collide(
                 || (!touched && -u < ARREST_FRACTION * u_in)
             {
                 finish(&state, tot);
-                return Ok(done(0.0));
+                return Ok(done(&state, 0.0));
             }
         }
         pipe.step(&mut state).map_err(pipeline_error)?;

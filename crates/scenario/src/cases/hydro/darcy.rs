@@ -7,15 +7,16 @@
 //! The skeleton is held still (no mechanics): a permeability test at the genesis stress.
 
 use crate::cases::lab::{genesis_for, resolve_rock, specimen, specimen_path};
-use crate::cases::CaseContext;
+use crate::cases::{pipeline_error, CaseContext};
 use crate::error::ScenarioError;
 use crate::format::{DarcyPermeability, Scenario};
 use crate::report::{CaseOutcome, CurveStyle, Figure, Metric};
 use hfdem_bonds::{install_bonds, specimen::HexBlock, InstallOptions};
-use hfdem_core::{fingerprint, DVec2, Stage, State, BOND_THICKNESS_M};
+use hfdem_core::{
+    fingerprint, DVec2, Pipeline, StageList, State, TimeStepControl, BOND_THICKNESS_M,
+};
 use hfdem_hydro::{
-    Boundaries, Boundary, FluidParams, FluidUpdate, HydroHandle, HydroParams, HydroReadout,
-    PoreNetwork,
+    Boundaries, Boundary, FluidParams, FluidUpdate, HydroParams, HydroReadout, PoreNetwork,
 };
 
 /// A steady state of the network on a still skeleton: backward-Euler steps with a step far
@@ -33,31 +34,29 @@ pub fn steady_flow(
         right: Boundary::Drained { pressure_pa: 0.0 },
         ..Boundaries::sealed()
     };
-    let handle = HydroHandle::default();
-    let mut net = PoreNetwork::new(hp).with_handle(handle.clone());
-    let err = |e: hfdem_core::StageError| ScenarioError::Setup(e.to_string());
-    net.setup(state).map_err(err)?;
-    state.clock.dt_s = 1e9;
+    // the network alone: no mechanics, a step far beyond the diffusion time
+    let mut stages = StageList::new();
+    let net = stages.add(PoreNetwork::new(hp));
+    let mut pipe =
+        Pipeline::build(stages, TimeStepControl::Fixed(1e9), state).map_err(pipeline_error)?;
     let (mut last_out, mut last_in) = (0.0, 0.0);
     let mut q = f64::NAN;
     for _ in 0..40 {
-        net.run(state)
-            .map_err(|e| ScenarioError::Unstable(e.to_string()))?;
-        let r = handle.get();
+        pipe.step(state).map_err(pipeline_error)?;
+        let r = pipe.get(net).readout();
         let (qo, qi) = (
             (r.outflow_m3 - last_out) / state.clock.dt_s,
             (r.inflow_m3 - last_in) / state.clock.dt_s,
         );
         last_out = r.outflow_m3;
         last_in = r.inflow_m3;
-        state.clock.time_s += state.clock.dt_s;
-        state.clock.step += 1;
         q = qo;
         if qo > 0.0 && ((qo - qi) / qo).abs() < 1e-9 {
             break;
         }
     }
-    Ok((net, handle.get(), q))
+    let readout = pipe.get(net).readout().clone();
+    Ok((pipe.into_stage(net), readout, q))
 }
 
 /// Domain centroids (mean of the polygon's centres).

@@ -14,12 +14,8 @@ use crate::error::ScenarioError;
 use crate::format::{Hydrofrac, Rock, Scenario, TensionSource};
 use crate::report::{Colour, MapFigure, MapSegment};
 use hfdem_core::{fingerprint, Crack, CrackKind, DVec2, Pipeline, State};
-use hfdem_hydro::{
-    Borehole, Boundaries, DomainView, HydroHandle, HydroParams, HydroReadout, PoreNetwork,
-};
-use hfdem_specimen::{
-    load_or_generate, read_frame, AxisControl, FrameHandle, FrameWalls, LoadFrame,
-};
+use hfdem_hydro::{Borehole, Boundaries, DomainView, HydroParams, HydroReadout, PoreNetwork};
+use hfdem_specimen::{load_or_generate, read_frame, AxisControl, FrameWalls, LoadFrame};
 
 /// One sample of the borehole during injection.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -140,9 +136,8 @@ pub fn inject(
     let state = &mut sp.state;
     let r_max = state.particles.max_radius();
     let walls = FrameWalls::add_box(state, lo, lo + size, 0.25 * size.max_element(), 1);
-    let frame_handle = FrameHandle::default();
-    let frame = LoadFrame::new(walls, size).with_handle(frame_handle.clone());
-    let mut stages = bonded_stages(rock, state, Some(frame));
+    let mut stages = bonded_stages(rock, state);
+    let frame = stages.add(LoadFrame::new(walls, size));
     let mut hp = HydroParams::new(s.fluid.clone());
     hp.update = s.update;
     hp.boundaries = Boundaries::sealed();
@@ -150,15 +145,15 @@ pub fn inject(
         centre_m: centre,
         loading: s.injection.clone(),
     });
-    let hydro = HydroHandle::default();
-    hydro.set_enabled(false);
-    stages.push(Box::new(PoreNetwork::new(hp).with_handle(hydro.clone())));
+    let hydro = stages.add(PoreNetwork::new(hp));
     let mut pipe = build(sc, state, stages, ctx)?;
+    // the fluid starts once the specimen is confined
+    pipe.set_enabled(hydro, false);
     let dt = state.clock.dt_s;
     let max_speed = servo_speed_cap(state.particles.min_radius(), dt);
     let target = DVec2::new(s.sigma_min_pa, s.sigma_max_pa);
     for axis in 0..2 {
-        frame_handle.set(
+        pipe.get_mut(frame).set(
             axis,
             AxisControl::Servo {
                 stress_pa: target[axis],
@@ -189,7 +184,7 @@ pub fn inject(
     let confine_steps = state.clock.step;
     let cracks_before = state.cracks.len();
     // injection: the servo keeps the confinement
-    hydro.set_enabled(true);
+    pipe.set_enabled(hydro, true);
     pipe.reset_timings();
     let t0 = state.clock.time_s;
     let half = 0.5 * size.min_element();
@@ -199,7 +194,7 @@ pub fn inject(
     let stop_reason;
     loop {
         run_block(&mut pipe, state, s.sample_every_steps)?;
-        let r = hydro.get();
+        let r = pipe.get(hydro).readout();
         let t = state.clock.time_s - t0;
         let new = &state.cracks.all()[cracks_before..];
         let tensile = new.iter().filter(|c| c.kind == CrackKind::Tensile).count() as u64;
@@ -251,10 +246,10 @@ pub fn inject(
     }
     let stage_timings = pipe.stage_timings();
     let injection_steps = state.clock.step - confine_steps;
-    hydro.request_snapshot();
+    pipe.get_mut(hydro).request_snapshot();
     run_block(&mut pipe, state, 1)?;
-    let domains = hydro.take_snapshot().unwrap_or_default();
-    let readout = hydro.get();
+    let domains = pipe.get_mut(hydro).take_snapshot().unwrap_or_default();
+    let readout = pipe.get(hydro).readout().clone();
     Ok(Injection {
         samples,
         peak,

@@ -5,7 +5,7 @@
 //! stress at the wall, the study's ch. 3.3). The initiation pressure (first crack) is compared
 //! with the quasi-static Kirsch value `3 sigma_min - sigma_max + T` and with the dynamic
 //! strength of Kipp, Grady & Chen (1980), `sigma_f = [9 pi E K_Ic^2 eps_dot / (16 N^2 c)]^(1/3)`,
-//! `c = sqrt(E / rho)`, `N = 1.12` (PHYSICS.md marks N [check]: it enters as N^(-2/3) only).
+//! `c = sqrt(E / rho)`, `N = 1.12` (N is not yet checked against the paper, `docs/physics.md#hydraulic-cases`; it enters as N^(-2/3) only).
 
 use super::hydrofrac::{analyse, breakdown_references, FractureFigures};
 use super::{inject, tensile_strength};

@@ -118,7 +118,7 @@ pub fn brazilian_test(
     for &i in top.iter().chain(&bottom) {
         state.particles.fix(i, DVec2::ZERO);
     }
-    let stages = bonded_stages(&s.rock, state, None);
+    let stages = bonded_stages(&s.rock, state);
     let mut pipe = build(sc, state, stages, ctx)?;
     let v = 0.5 * s.strain_rate_1_s * d;
     for &i in &top {

@@ -16,11 +16,13 @@ use super::{build, pipeline_error, CaseContext};
 use crate::error::ScenarioError;
 use crate::format::{LabSpecimens, Rock, Scenario};
 use hfdem_bonds::{install_bonds_removing_loose, write_crack_csv, InstallOptions, ParallelBonds};
-use hfdem_core::{fingerprint, series, DVec2, Material, Pipeline, Stage, State, BOND_THICKNESS_M};
+use hfdem_core::{
+    fingerprint, series, DVec2, Material, Pipeline, StageList, State, BOND_THICKNESS_M,
+};
 use hfdem_particles::{Leapfrog, LinearContact, LinearContactParams};
 use hfdem_specimen::{
-    load_or_generate, read_frame, AxisControl, FrameHandle, FrameWalls, GenesisParams, LoadFrame,
-    Packing, SpecimenSource,
+    load_or_generate, read_frame, AxisControl, FrameWalls, GenesisParams, LoadFrame, Packing,
+    SpecimenSource,
 };
 use std::hash::Hasher;
 
@@ -143,22 +145,18 @@ pub fn specimen(
 
 /// The mechanics of a bonded test: linear contact, parallel bonds, leapfrog with the rock's
 /// local damping, and the load frame when there is one.
-pub fn bonded_stages(rock: &Rock, state: &State, frame: Option<LoadFrame>) -> Vec<Box<dyn Stage>> {
+pub fn bonded_stages(rock: &Rock, state: &State) -> StageList {
     let rmin = state.particles.min_radius();
-    let mut stages: Vec<Box<dyn Stage>> = vec![
-        Box::new(LinearContact::new(LinearContactParams {
-            skin_m: 0.2 * rmin,
-            ..Default::default()
-        })),
-        Box::new(ParallelBonds::new()),
-        Box::new(Leapfrog {
-            local_damping: rock.local_damping,
-            ..Leapfrog::default()
-        }),
-    ];
-    if let Some(f) = frame {
-        stages.push(Box::new(f));
-    }
+    let mut stages = StageList::new();
+    stages.add(LinearContact::new(LinearContactParams {
+        skin_m: 0.2 * rmin,
+        ..Default::default()
+    }));
+    stages.add(ParallelBonds::new());
+    stages.add(Leapfrog {
+        local_damping: rock.local_damping,
+        ..Leapfrog::default()
+    });
     stages
 }
 
@@ -331,8 +329,6 @@ pub fn compression(
             1,
         ),
     };
-    let handle = FrameHandle::default();
-    let frame = LoadFrame::new(walls, size).with_handle(handle.clone());
     // the outer columns, for the lateral strain of an unconfined test
     let rmax = state.particles.max_radius();
     let p = &state.particles;
@@ -352,7 +348,8 @@ pub fn compression(
     // strains from the outer particle bands (gauges), not from the walls: a wall's position also
     // holds the compliance of its contacts (several % of the specimen's)
     let height_now = |s: &State| band_mean(s, &top, 1) - band_mean(s, &bottom, 1);
-    let stages = bonded_stages(rock, state, Some(frame));
+    let mut stages = bonded_stages(rock, state);
+    let frame = stages.add(LoadFrame::new(walls, size));
     let mut pipe = build(sc, state, stages, ctx)?;
     let dt = state.clock.dt_s;
     let rmin = sp.packing.min_radius_m();
@@ -360,7 +357,7 @@ pub fn compression(
     // seating
     let seat = confinement_pa.unwrap_or(0.5 * sp.packing.stress_pa.y.max(1.0));
     if confinement_pa.is_some() {
-        handle.set(
+        pipe.get_mut(frame).set(
             0,
             AxisControl::Servo {
                 stress_pa: seat,
@@ -368,7 +365,7 @@ pub fn compression(
             },
         );
     }
-    handle.set(
+    pipe.get_mut(frame).set(
         1,
         AxisControl::Servo {
             stress_pa: seat,
@@ -390,7 +387,7 @@ pub fn compression(
     let h0 = read_frame(state, &walls, size).size_m.y;
     let g0 = height_now(state);
     let w0 = width_now(state);
-    handle.set(
+    pipe.get_mut(frame).set(
         1,
         AxisControl::Close {
             closing_speed_m_s: strain_rate * h0,
@@ -461,7 +458,7 @@ pub fn direct_tension(
     for &i in bottom.iter().chain(&top) {
         state.particles.fix(i, DVec2::ZERO);
     }
-    let stages = bonded_stages(rock, state, None);
+    let stages = bonded_stages(rock, state);
     let mut pipe = build(sc, state, stages, ctx)?;
     // settle free of the genesis walls
     run_block(&mut pipe, state, 2000)?;

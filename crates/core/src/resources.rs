@@ -1,0 +1,235 @@
+//! Typed physics data outside the core: the [`Resources`] store of [`crate::State`].
+//!
+//! A physics crate keeps the data it shares with other stages and with drivers (the fluid
+//! domains of the pore network, per-particle temperatures, fluid cell fields) in a type of its
+//! own, marks it [`Resource`] and inserts it into `state.resources`. Nothing in `hfdem-core`
+//! changes for it. Stages declare access to it like to any other field, with
+//! [`crate::Field::Data`]`(`[`DataId::of`]`::<T>())`, so the pipeline checks the order of its
+//! writers and readers and the ownership table lists it (the idea of Bevy's resources and of
+//! LAMMPS's `fix property/atom`).
+//!
+//! Per-particle data is a `Vec` indexed like [`crate::Particles`]; the stage that owns it checks
+//! its length against the particle count in [`crate::Stage::setup`]. There is at most one
+//! value of each type; use a newtype to keep two of one kind.
+
+use std::any::{Any, TypeId};
+use std::fmt;
+
+/// Data that can live in [`Resources`]: a plain type that can be cloned (a [`crate::State`] is
+/// cloned whole) and shared between the threads of a stage.
+pub trait Resource: Any + Send + Sync + Clone + fmt::Debug {}
+
+/// Object-safe face of a [`Resource`] (clone and downcast through a box).
+trait DynResource: Any + Send + Sync + fmt::Debug {
+    fn clone_box(&self) -> Box<dyn DynResource>;
+}
+
+impl<T: Resource> DynResource for T {
+    fn clone_box(&self) -> Box<dyn DynResource> {
+        Box::new(self.clone())
+    }
+}
+
+/// The identity of a resource type, for declared access ([`crate::Field::Data`]).
+#[derive(Clone, Copy)]
+pub struct DataId {
+    type_id: TypeId,
+    name: &'static str,
+}
+
+impl DataId {
+    /// The id of resource type `T`.
+    pub fn of<T: Resource>() -> Self {
+        Self {
+            type_id: TypeId::of::<T>(),
+            name: std::any::type_name::<T>(),
+        }
+    }
+
+    /// The type's full path, e.g. `hfdem_hydro::readout::PoreFluid`.
+    pub fn type_name(&self) -> &'static str {
+        self.name
+    }
+
+    /// The type's name without its module path, e.g. `PoreFluid`.
+    pub fn short_name(&self) -> &'static str {
+        short_type_name(self.name)
+    }
+}
+
+/// `a::b::C<d::E>` -> `C<d::E>`: the last path segment before any generic arguments.
+fn short_type_name(full: &'static str) -> &'static str {
+    let head = full.split('<').next().unwrap_or(full);
+    match head.rfind("::") {
+        Some(k) => &full[k + 2..],
+        None => full,
+    }
+}
+
+impl PartialEq for DataId {
+    fn eq(&self, other: &Self) -> bool {
+        self.type_id == other.type_id
+    }
+}
+
+impl Eq for DataId {}
+
+impl std::hash::Hash for DataId {
+    fn hash<H: std::hash::Hasher>(&self, state: &mut H) {
+        self.type_id.hash(state)
+    }
+}
+
+impl fmt::Debug for DataId {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.short_name())
+    }
+}
+
+struct Slot {
+    id: DataId,
+    value: Box<dyn DynResource>,
+}
+
+/// A typed store of physics data: at most one value per [`Resource`] type, kept in insertion
+/// order (which is the order [`Resources::names`] lists them).
+#[derive(Default)]
+pub struct Resources {
+    slots: Vec<Slot>,
+}
+
+impl Clone for Resources {
+    fn clone(&self) -> Self {
+        Self {
+            slots: self
+                .slots
+                .iter()
+                .map(|s| Slot {
+                    id: s.id,
+                    value: s.value.clone_box(),
+                })
+                .collect(),
+        }
+    }
+}
+
+impl fmt::Debug for Resources {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_map()
+            .entries(self.slots.iter().map(|s| (s.id.short_name(), &s.value)))
+            .finish()
+    }
+}
+
+impl Resources {
+    fn position(&self, id: TypeId) -> Option<usize> {
+        self.slots.iter().position(|s| s.id.type_id == id)
+    }
+
+    /// Inserts `value`, returning the value of that type it replaces.
+    pub fn insert<T: Resource>(&mut self, value: T) -> Option<T> {
+        match self.position(TypeId::of::<T>()) {
+            Some(k) => {
+                let old = std::mem::replace(&mut self.slots[k].value, Box::new(value));
+                Some(*downcast::<T>(old))
+            }
+            None => {
+                self.slots.push(Slot {
+                    id: DataId::of::<T>(),
+                    value: Box::new(value),
+                });
+                None
+            }
+        }
+    }
+
+    /// The value of type `T`, if one was inserted.
+    pub fn get<T: Resource>(&self) -> Option<&T> {
+        let k = self.position(TypeId::of::<T>())?;
+        (self.slots[k].value.as_ref() as &dyn Any).downcast_ref::<T>()
+    }
+
+    /// The value of type `T` for writing, if one was inserted.
+    pub fn get_mut<T: Resource>(&mut self) -> Option<&mut T> {
+        let k = self.position(TypeId::of::<T>())?;
+        (self.slots[k].value.as_mut() as &mut dyn Any).downcast_mut::<T>()
+    }
+
+    /// The value of type `T`, inserting `make()` first when there is none.
+    pub fn get_or_insert_with<T: Resource>(&mut self, make: impl FnOnce() -> T) -> &mut T {
+        if self.position(TypeId::of::<T>()).is_none() {
+            self.insert(make());
+        }
+        self.get_mut::<T>().expect("inserted above")
+    }
+
+    /// Removes and returns the value of type `T`.
+    pub fn remove<T: Resource>(&mut self) -> Option<T> {
+        let k = self.position(TypeId::of::<T>())?;
+        Some(*downcast::<T>(self.slots.remove(k).value))
+    }
+
+    /// Whether a value of type `T` is present.
+    pub fn contains<T: Resource>(&self) -> bool {
+        self.position(TypeId::of::<T>()).is_some()
+    }
+
+    /// The ids of the values present, in insertion order.
+    pub fn ids(&self) -> impl Iterator<Item = DataId> + '_ {
+        self.slots.iter().map(|s| s.id)
+    }
+
+    /// The short type names of the values present, in insertion order.
+    pub fn names(&self) -> Vec<&'static str> {
+        self.ids().map(|id| id.short_name()).collect()
+    }
+}
+
+fn downcast<T: Resource>(b: Box<dyn DynResource>) -> Box<T> {
+    let any: Box<dyn Any> = b;
+    any.downcast::<T>()
+        .unwrap_or_else(|_| unreachable!("slots are keyed by their TypeId"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(Debug, Clone, PartialEq)]
+    struct Temperature(Vec<f64>);
+    impl Resource for Temperature {}
+
+    #[derive(Debug, Clone, PartialEq, Default)]
+    struct Count(u32);
+    impl Resource for Count {}
+
+    #[test]
+    fn typed_values_insert_get_replace_remove() {
+        let mut r = Resources::default();
+        assert!(r.get::<Temperature>().is_none());
+        assert_eq!(r.insert(Temperature(vec![300.0; 3])), None);
+        r.get_or_insert_with(Count::default).0 += 2;
+        r.get_mut::<Temperature>().unwrap().0[1] = 310.0;
+        assert_eq!(r.get::<Temperature>().unwrap().0, [300.0, 310.0, 300.0]);
+        assert_eq!(r.get::<Count>(), Some(&Count(2)));
+        assert_eq!(r.names(), ["Temperature", "Count"]);
+        let copy = r.clone();
+        assert_eq!(
+            r.insert(Temperature(vec![])),
+            Some(Temperature(vec![300.0, 310.0, 300.0]))
+        );
+        assert_eq!(copy.get::<Temperature>().unwrap().0.len(), 3);
+        assert_eq!(r.remove::<Count>(), Some(Count(2)));
+        assert!(!r.contains::<Count>());
+        assert_eq!(format!("{:?}", DataId::of::<Temperature>()), "Temperature");
+        assert_eq!(DataId::of::<Count>(), DataId::of::<Count>());
+        assert_ne!(DataId::of::<Count>(), DataId::of::<Temperature>());
+    }
+
+    #[test]
+    fn short_names_drop_the_module_path() {
+        assert_eq!(short_type_name("a::b::C"), "C");
+        assert_eq!(short_type_name("C"), "C");
+        assert_eq!(short_type_name("a::C<b::D>"), "C<b::D>");
+    }
+}

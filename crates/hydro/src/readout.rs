@@ -1,0 +1,120 @@
+//! What the pore network publishes: the [`PoreFluid`] resource of the state (its readout, mass
+//! ledger and per-domain pressures and volumes after each step) and the [`DomainView`] snapshot.
+
+use hfdem_core::{DVec2, Resource};
+
+/// Which update advanced the fluid in the last step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum UpdateUsed {
+    /// Not run yet.
+    #[default]
+    None,
+    /// Explicit everywhere (with `substeps` sub-steps).
+    Explicit,
+    /// Backward Euler everywhere.
+    Implicit,
+    /// Explicit in some domains, backward Euler in the stiff ones.
+    Mixed,
+}
+
+impl UpdateUsed {
+    /// Name for reports.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::None => "none",
+            Self::Explicit => "explicit",
+            Self::Implicit => "implicit",
+            Self::Mixed => "mixed",
+        }
+    }
+}
+
+/// One domain in a snapshot of the network.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DomainView {
+    /// The polygon of particle centres around it.
+    pub polygon: Vec<DVec2>,
+    /// Pressure, Pa.
+    pub pressure_pa: f64,
+    /// Apparent volume, m^3.
+    pub volume_m3: f64,
+    /// Fluid volume at zero pressure (mass / reference density), m^3.
+    pub stored_m3: f64,
+    /// Fraction of its fluid that came in through the borehole (the injected fluid's front is
+    /// where this falls off), 0..=1.
+    pub injected_fraction: f64,
+    /// Whether this is the borehole.
+    pub borehole: bool,
+}
+
+/// What the stage reports after each step (the `readout` of [`PoreFluid`]).
+#[derive(Debug, Clone, Default)]
+pub struct HydroReadout {
+    /// Time of the last update, s.
+    pub time_s: f64,
+    /// Step of the last update.
+    pub step: u64,
+    /// Borehole pressure, Pa (None without a borehole or once it opened to the exterior).
+    pub borehole_pressure_pa: Option<f64>,
+    /// Fluid injected through the borehole so far, m^3 (t = 1 m).
+    pub injected_m3: f64,
+    /// Fluid out through drained edges so far, m^3.
+    pub outflow_m3: f64,
+    /// Fluid in through drained edges so far, m^3.
+    pub inflow_m3: f64,
+    /// Fluid of domains that merged with the exterior (a crack reaching a sealed edge), m^3.
+    pub released_m3: f64,
+    /// Fluid stored in the domains at the start, m^3.
+    pub initial_stored_m3: f64,
+    /// Fluid stored now, m^3.
+    pub stored_m3: f64,
+    /// Domains now.
+    pub domains: usize,
+    /// Domains advanced by backward Euler in the last step.
+    pub implicit_domains: usize,
+    /// Sub-steps of the explicit update in the last step.
+    pub substeps: u32,
+    /// The update used in the last step.
+    pub update: UpdateUsed,
+    /// Steps in which each update was used: explicit, implicit, mixed.
+    pub steps_by_update: [u64; 3],
+    /// Smallest explicit stable step of a domain in the last step, s.
+    pub min_explicit_dt_s: f64,
+    /// Conjugate-gradient iterations of the last step (all active-set passes).
+    pub solver_iterations: u32,
+    /// Topology rebuilds so far.
+    pub rebuilds: u64,
+    /// Largest domain pressure, Pa.
+    pub max_pressure_pa: f64,
+}
+
+impl HydroReadout {
+    /// Relative mass-balance error:
+    /// `(initial + injected + inflow - outflow - released - stored)` over all the fluid the run
+    /// handled, `initial + injected + inflow`.
+    pub fn mass_balance_error(&self) -> f64 {
+        let err = self.initial_stored_m3 + self.injected_m3 + self.inflow_m3
+            - self.outflow_m3
+            - self.released_m3
+            - self.stored_m3;
+        let scale = (self.initial_stored_m3 + self.injected_m3.abs() + self.inflow_m3).max(1e-300);
+        err / scale
+    }
+}
+
+/// The pore fluid as the [`PoreNetwork`](crate::PoreNetwork) left it after its last step: a
+/// resource of the state (`state.resources.get::<PoreFluid>()`), written by the stage
+/// (`Access::Write(Field::Data(DataId::of::<PoreFluid>()))`) and read by drivers, reports and
+/// other physics (a heat model of the fracture fluid, say). Domain `d` is the `d`-th face of the
+/// stage's current topology; the numbering changes when the topology is rebuilt.
+#[derive(Debug, Clone, Default)]
+pub struct PoreFluid {
+    /// Borehole pressure, mass ledger, update and solver statistics.
+    pub readout: HydroReadout,
+    /// Pressure of each domain, Pa.
+    pub domain_pressure_pa: Vec<f64>,
+    /// Apparent volume of each domain, m^3 (t = 1 m).
+    pub domain_volume_m3: Vec<f64>,
+}
+
+impl Resource for PoreFluid {}
