@@ -1,0 +1,389 @@
+//! The pressure update of the pore network: explicit sub-steps, backward Euler (Jacobi-CG), or
+//! mixed (explicit where stable, implicit in the stiff domains), with the mass ledger.
+
+use super::*;
+
+impl PoreNetwork {
+    pub(super) fn explicit_sweep(&mut self, dt: f64, q_in: f64) {
+        let kf = self.params.fluid.bulk_modulus_pa;
+        for d in 0..self.stored.len() {
+            self.p_flux[d] = self.pressure[d];
+        }
+        self.apply_fluxes(dt, q_in);
+        for d in 0..self.stored.len() {
+            self.pressure[d] = pressure_of(self.stored[d], self.volume[d], kf);
+        }
+    }
+
+    /// Moves fluid along every channel with the pressures `p_flux`, and the source.
+    /// The injected-fluid tracer moves upwind with the fraction each domain had at the start.
+    pub(super) fn apply_fluxes(&mut self, dt: f64, q_in: f64) {
+        self.frac.clear();
+        self.frac.extend(
+            self.stored
+                .iter()
+                .zip(&self.injected_store)
+                .map(|(&s, &i)| {
+                    if s > 0.0 {
+                        (i / s).clamp(0.0, 1.0)
+                    } else {
+                        0.0
+                    }
+                }),
+        );
+        for e in 0..self.chan_a.len() {
+            let a = self.chan_a[e];
+            if a == NONE {
+                continue;
+            }
+            let c = self.conductance[e];
+            let b = self.chan_b[e];
+            if b != NONE {
+                let q = c * (self.p_flux[a as usize] - self.p_flux[b as usize]) * dt;
+                self.stored[a as usize] -= q;
+                self.stored[b as usize] += q;
+                let up = if q > 0.0 { a } else { b };
+                let moved = q * self.frac[up as usize];
+                self.injected_store[a as usize] -= moved;
+                self.injected_store[b as usize] += moved;
+            } else if let Boundary::Drained { pressure_pa } =
+                self.params.boundaries.side(self.chan_side[e])
+            {
+                let q = c * (self.p_flux[a as usize] - pressure_pa) * dt;
+                self.stored[a as usize] -= q;
+                if q > 0.0 {
+                    self.outflow += q;
+                    self.injected_store[a as usize] -= q * self.frac[a as usize];
+                } else {
+                    self.inflow -= q;
+                }
+            }
+        }
+        if q_in != 0.0 {
+            // the same small volume added to a large store every step rounds the same way
+            // every time: compensated (Kahan) additions keep the ledger exact to rounding
+            let dv = q_in * dt;
+            if self.borehole != NONE {
+                let b = self.borehole as usize;
+                kahan_add(&mut self.stored[b], &mut self.source_comp[0], dv);
+                self.injected_store[b] += dv;
+            } else {
+                self.released += dv;
+            }
+            kahan_add(&mut self.injected, &mut self.source_comp[1], dv);
+        }
+        for (i, &s) in self.injected_store.iter_mut().zip(&self.stored) {
+            *i = i.clamp(0.0, s.max(0.0));
+        }
+    }
+
+    /// Advances the fluid by `dt`; returns the update used and the sub-steps.
+    pub(super) fn advance(
+        &mut self,
+        state: &State,
+        dt: f64,
+    ) -> Result<(UpdateUsed, u32, usize, u32), StageError> {
+        let kf = self.params.fluid.bulk_modulus_pa;
+        let nd = self.stored.len();
+        let elapsed = state.clock.time_s + dt - self.start_time_s;
+        let (q_in, dirichlet) = match self.params.borehole.as_ref().map(|b| &b.loading) {
+            Some(BoreholeLoading::Rate { flow_rate_m3_s, .. }) => (*flow_rate_m3_s, None),
+            Some(l) => (0.0, l.pressure_at(elapsed)),
+            None => (0.0, None),
+        };
+        let dir_d = if dirichlet.is_some() {
+            self.borehole
+        } else {
+            NONE
+        };
+        let dirichlet = dirichlet.filter(|_| dir_d != NONE);
+        // stable explicit step of each domain
+        self.sum_c.clear();
+        self.sum_c.resize(nd, 0.0);
+        for e in 0..self.chan_a.len() {
+            let a = self.chan_a[e];
+            if a == NONE {
+                continue;
+            }
+            let b = self.chan_b[e];
+            let c = self.conductance[e];
+            if b != NONE {
+                self.sum_c[a as usize] += c;
+                self.sum_c[b as usize] += c;
+            } else if matches!(
+                self.params.boundaries.side(self.chan_side[e]),
+                Boundary::Drained { .. }
+            ) {
+                self.sum_c[a as usize] += c;
+            }
+        }
+        // the smallest V / sum c, compared cross-multiplied (one division at the end)
+        let (mut best_v, mut best_c) = (1.0f64, 0.0f64);
+        for d in 0..nd {
+            let (v, c) = (self.volume[d], self.sum_c[d]);
+            if d as u32 != dir_d && c > 0.0 && v * best_c < best_v * c {
+                (best_v, best_c) = (v, c);
+            }
+        }
+        let min_dt = if best_c > 0.0 {
+            best_v / (kf * best_c)
+        } else {
+            f64::INFINITY
+        };
+        self.last_min_dt = min_dt;
+        let safety = self.params.explicit_safety;
+        self.p_flux.clear();
+        self.p_flux.resize(nd, 0.0);
+        let mode = self.params.update;
+        if let FluidUpdate::Explicit { max_substeps } = mode {
+            for d in 0..nd {
+                self.pressure[d] = pressure_of(self.stored[d], self.volume[d], kf);
+            }
+            let n = if min_dt.is_finite() {
+                (dt / (safety * min_dt)).ceil().max(1.0)
+            } else {
+                1.0
+            };
+            if n > max_substeps as f64 {
+                return Err(self.unstable(
+                    state,
+                    "explicit fluid step",
+                    format!(
+                        "the explicit update needs {n:.0} sub-steps (fluid step {min_dt:.3e} s x safety {safety} against the mechanical step {dt:.3e} s), more than max_substeps = {max_substeps}"
+                    ),
+                    "use update Auto or Implicit, raise max_substeps, or lower the fluid bulk modulus",
+                ));
+            }
+            let n = n as u32;
+            let h = dt / n as f64;
+            for _ in 0..n {
+                if let Some(pb) = dirichlet {
+                    self.pressure[dir_d as usize] = pb;
+                }
+                self.explicit_sweep(h, q_in);
+                self.hold_dirichlet(dir_d, dirichlet, kf);
+            }
+            return Ok((UpdateUsed::Explicit, n, 0, 0));
+        }
+        // implicit or mixed
+        self.implicit.clear();
+        self.saturated.clear();
+        let mut n_imp = 0;
+        for d in 0..nd {
+            let imp = d as u32 != dir_d
+                && match mode {
+                    FluidUpdate::Implicit => true,
+                    _ => dt * kf * self.sum_c[d] > safety * self.volume[d],
+                };
+            n_imp += imp as usize;
+            self.implicit.push(imp);
+            self.saturated.push(self.stored[d] >= self.volume[d]);
+            // P^n of an explicit domain follows its store and this step's volume; an implicit
+            // domain keeps its last pressure as the solver's first guess (recomputing it from
+            // the store would amplify the solver's residual by dt K_f sum c / V)
+            if !imp {
+                self.pressure[d] = pressure_of(self.stored[d], self.volume[d], kf);
+            }
+        }
+        for d in 0..nd {
+            self.p_flux[d] = self.pressure[d];
+        }
+        if let Some(pb) = dirichlet {
+            self.p_flux[dir_d as usize] = pb;
+        }
+        let mut iterations = 0;
+        if n_imp > 0 {
+            // an unsaturated region fills from its saturated rim one layer of domains per pass:
+            // as many passes as it takes (bounded by the domain count)
+            let mut converged = false;
+            for _pass in 0..nd + 2 {
+                iterations += self.solve_implicit(state, dt, q_in)?;
+                // active set: saturated domains below zero pressure empty out; unsaturated ones
+                // that would overfill become saturated
+                let mut changed = false;
+                let mut gain = std::mem::take(&mut self.gain);
+                self.net_inflows(dt, q_in, &mut gain);
+                for d in 0..nd {
+                    if !self.implicit[d] {
+                        continue;
+                    }
+                    if self.saturated[d] && self.p_flux[d] < 0.0 {
+                        self.saturated[d] = false;
+                        self.p_flux[d] = 0.0;
+                        changed = true;
+                    } else if !self.saturated[d] && self.stored[d] + gain[d] > self.volume[d] {
+                        self.saturated[d] = true;
+                        changed = true;
+                    }
+                }
+                self.gain = gain;
+                if !changed {
+                    converged = true;
+                    break;
+                }
+            }
+            if !converged {
+                return Err(self.unstable(
+                    state,
+                    "implicit pressure solve",
+                    "the saturated / partly dry set of the domains did not settle".into(),
+                    "lower the time step safety factor, or raise the viscosity or lower the fluid bulk modulus",
+                ));
+            }
+        }
+        self.apply_fluxes(dt, q_in);
+        for d in 0..nd {
+            self.pressure[d] = if self.implicit[d] && self.saturated[d] {
+                // the solved pressure; the store carries the solver residual (a mass defect the
+                // next step's right-hand side S^n - V takes up), so mass stays exact
+                self.p_flux[d]
+            } else {
+                pressure_of(self.stored[d], self.volume[d], kf)
+            };
+        }
+        self.hold_dirichlet(dir_d, dirichlet, kf);
+        let used = if n_imp == 0 {
+            UpdateUsed::Explicit
+        } else if n_imp + (dir_d != NONE) as usize == nd {
+            UpdateUsed::Implicit
+        } else {
+            UpdateUsed::Mixed
+        };
+        Ok((used, 1, n_imp, iterations))
+    }
+
+    /// A prescribed borehole pressure: its domain is set to it and the ledger books the fluid
+    /// that took.
+    pub(super) fn hold_dirichlet(&mut self, dir_d: u32, dirichlet: Option<f64>, kf: f64) {
+        if let (Some(pb), true) = (dirichlet, dir_d != NONE) {
+            let d = dir_d as usize;
+            let target = self.volume[d] * (1.0 + pb / kf);
+            self.injected += target - self.stored[d];
+            self.stored[d] = target;
+            self.injected_store[d] = target;
+            self.pressure[d] = pb;
+        }
+    }
+
+    /// Net inflow of every domain in `dt` with the pressures `p_flux`, into `gain`.
+    pub(super) fn net_inflows(&self, dt: f64, q_in: f64, gain: &mut Vec<f64>) {
+        gain.clear();
+        gain.resize(self.stored.len(), 0.0);
+        if self.borehole != NONE {
+            gain[self.borehole as usize] += q_in * dt;
+        }
+        for e in 0..self.chan_a.len() {
+            let (a, b) = (self.chan_a[e], self.chan_b[e]);
+            if a == NONE {
+                continue;
+            }
+            let c = self.conductance[e] * dt;
+            if b != NONE {
+                let q = c * (self.p_flux[a as usize] - self.p_flux[b as usize]);
+                gain[a as usize] -= q;
+                gain[b as usize] += q;
+            } else if let Boundary::Drained { pressure_pa } =
+                self.params.boundaries.side(self.chan_side[e])
+            {
+                gain[a as usize] += c * (pressure_pa - self.p_flux[a as usize]);
+            }
+        }
+    }
+
+    /// One backward-Euler solve over the implicit, saturated domains; the others are known.
+    pub(super) fn solve_implicit(
+        &mut self,
+        state: &State,
+        dt: f64,
+        q_in: f64,
+    ) -> Result<u32, StageError> {
+        let kf = self.params.fluid.bulk_modulus_pa;
+        let nd = self.stored.len();
+        self.unknown.clear();
+        self.unknown.resize(nd, NONE);
+        let mut n = 0u32;
+        for d in 0..nd {
+            if self.implicit[d] && self.saturated[d] {
+                self.unknown[d] = n;
+                n += 1;
+            } else if self.implicit[d] {
+                self.p_flux[d] = 0.0;
+            }
+        }
+        if n == 0 {
+            return Ok(0);
+        }
+        let sys = &mut self.system;
+        sys.reset(n as usize);
+        self.x.clear();
+        self.x.resize(n as usize, 0.0);
+        for d in 0..nd {
+            let u = self.unknown[d];
+            if u != NONE {
+                sys.diag[u as usize] = self.volume[d] / kf;
+                sys.rhs[u as usize] = self.stored[d] - self.volume[d]
+                    + if d as u32 == self.borehole {
+                        q_in * dt
+                    } else {
+                        0.0
+                    };
+                self.x[u as usize] = self.pressure[d];
+            }
+        }
+        for e in 0..self.chan_a.len() {
+            let a = self.chan_a[e];
+            if a == NONE {
+                continue;
+            }
+            let w = dt * self.conductance[e];
+            let b = self.chan_b[e];
+            let ua = self.unknown[a as usize];
+            if b == NONE {
+                if let Boundary::Drained { pressure_pa } =
+                    self.params.boundaries.side(self.chan_side[e])
+                {
+                    if ua != NONE {
+                        sys.diag[ua as usize] += w;
+                        sys.rhs[ua as usize] += w * pressure_pa;
+                    }
+                }
+                continue;
+            }
+            let ub = self.unknown[b as usize];
+            match (ua != NONE, ub != NONE) {
+                (true, true) => {
+                    sys.diag[ua as usize] += w;
+                    sys.diag[ub as usize] += w;
+                    sys.couplings.push((ua, ub, w));
+                }
+                (true, false) => {
+                    sys.diag[ua as usize] += w;
+                    sys.rhs[ua as usize] += w * self.p_flux[b as usize];
+                }
+                (false, true) => {
+                    sys.diag[ub as usize] += w;
+                    sys.rhs[ub as usize] += w * self.p_flux[a as usize];
+                }
+                (false, false) => {}
+            }
+        }
+        let max_iter = 20 * n as usize + 200;
+        match sys.solve(&mut self.x, CG_TOL, 1.0, max_iter) {
+            Ok(it) => {
+                for d in 0..nd {
+                    let u = self.unknown[d];
+                    if u != NONE {
+                        self.p_flux[d] = self.x[u as usize];
+                    }
+                }
+                Ok(it)
+            }
+            Err(it) => Err(self.unstable(
+                state,
+                "implicit pressure solve",
+                format!("conjugate gradients did not converge in {it} iterations over {n} domains"),
+                "lower the time step safety factor, or raise the viscosity or lower the fluid bulk modulus to make the network less stiff",
+            )),
+        }
+    }
+}
