@@ -71,7 +71,7 @@ pub fn hondros_factor(alpha_rad: f64) -> f64 {
 /// arc instead of the one or two rim grains a flat platen touches. `P` is the mean vertical force
 /// of the disk on the two jaws. The loading stops once `P` has stayed below [`FAILED_FRACTION`]
 /// of its peak over a further approach of [`FAILED_OVER`] of the approach at the peak (a split
-/// disk, not a local dip), or at [`super::MAX_STRAIN`].
+/// disk, not a local dip), or at the strain limit `MAX_STRAIN` of the lab module.
 pub fn brazilian_test(
     sc: &Scenario,
     s: &Brazilian,
