@@ -57,10 +57,10 @@
 //!   terminal velocity of the integrator is the law's own, whatever the step (L-stable; the
 //!   transient towards it is first-order accurate in `tau_k / tau`).
 //!
-//! **Order in the scene.** The stage reads the forces accumulated so far, so list it after every
-//! other Force-phase stage (gravity, contacts, films, ...). A force stage listed after it is not
-//! seen by the implicit step; its force is then integrated explicitly, which is still correct
-//! but loses the guarantees above for that force's share.
+//! **Order in the scene.** The stage reads the forces accumulated so far, so it must be listed
+//! after every other Force-phase stage (gravity, contacts, films, ...). It declares
+//! `Access::Read(Field::Forces)`, so the pipeline refuses to build a scene that lists a force
+//! stage after it (`PipelineError::ReadBeforeWrite`, naming both stages).
 //!
 //! **Kick duration.** `tau_k` is the kick the `Leapfrog` of `hfdem-particles` applies: the mean of
 //! the previous and the current step, `(dt_prev + dt) / 2` (the current step on the first step).
@@ -275,8 +275,8 @@ pub fn implicit_speed(law: DragLaw, a: f64, beta: f64, s_star: f64) -> f64 {
 /// kicks, `sum m/2 (|v*|^2 - |v'|^2)` ([`QuiescentDrag`]).
 pub const FLUID_DRAG: EnergyAccount = EnergyAccount::dissipated("fluid_drag_j");
 
-/// Drag (and optional buoyancy) of a sphere in a fluid at rest, phase `Force`: list it after the
-/// other force stages. See the [module documentation](self) for the law, its sources and the
+/// Drag (and optional buoyancy) of a sphere in a fluid at rest, phase `Force`: listed after the
+/// other force stages (the pipeline checks it). See the [module documentation](self) for the law, its sources and the
 /// implicit update.
 ///
 /// Reads kinematics and the forces accumulated so far; accumulates forces. Every free particle

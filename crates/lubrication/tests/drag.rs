@@ -402,3 +402,22 @@ fn same_bits_for_any_thread_count() {
         .zip(&f3)
         .all(|(a, b)| a.x.to_bits() == b.x.to_bits() && a.y.to_bits() == b.y.to_bits()));
 }
+
+#[test]
+fn a_force_stage_listed_after_the_drag_is_refused() {
+    let mut state = one_sphere(4e-4, DVec2::ZERO);
+    let stages: Vec<Box<dyn Stage>> = vec![
+        Box::new(QuiescentDrag::new(QuiescentDragParams::default())),
+        Box::new(Gravity),
+        Box::new(Leapfrog::default()),
+    ];
+    let e = Pipeline::build(stages, TimeStepControl::Fixed(1e-5), &mut state).unwrap_err();
+    assert!(
+        matches!(
+            &e,
+            hfdem_core::PipelineError::ReadBeforeWrite { reader, writer, .. }
+                if reader == "quiescent-drag" && writer == "gravity"
+        ),
+        "{e}"
+    );
+}
