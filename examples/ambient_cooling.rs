@@ -13,8 +13,9 @@
 //! (part of `cargo test --workspace`) runs its tests.
 
 use hfdem::core::{
-    Access, DVec2, DataId, EnergyAccount, Field, Material, ParticleShape, ParticleSpec, Particles,
-    Phase, Pipeline, Resource, Stage, StageError, StageList, State, TimeStepControl,
+    Access, DVec2, DataId, EnergyAccount, Field, Material, ParticleData, ParticleShape,
+    ParticleSpec, Particles, Phase, Pipeline, Resource, Stage, StageError, StageList, State,
+    TimeStepControl,
 };
 use hfdem::particles::{Gravity, Leapfrog, LinearContact, LinearContactParams};
 
@@ -26,6 +27,22 @@ pub struct Temperature {
 }
 
 impl Resource for Temperature {}
+
+/// One temperature per particle: it follows the particles when some are removed
+/// (`State::retain_particles`), and the pipeline checks its length when it is built.
+impl ParticleData for Temperature {
+    fn len(&self) -> usize {
+        self.kelvin.len()
+    }
+
+    fn retain(&mut self, keep: &[bool]) {
+        let mut k = 0;
+        self.kelvin.retain(|_| {
+            k += 1;
+            keep[k - 1]
+        });
+    }
+}
 
 /// Heat the particles gained from the medium, J (negative while they cool).
 pub const CONVECTED: EnergyAccount = EnergyAccount::heat("convected_j");
@@ -91,18 +108,16 @@ impl Stage for AmbientCooling {
                 self.heat_capacity_j_kg_k
             )));
         }
-        // per-particle data: one temperature per particle, at the medium's unless given
+        // per-particle data: one temperature per particle, at the medium's unless given; kept
+        // as ParticleData, so the pipeline checks its length once every stage is set up
         let n = state.particles.len();
-        let ambient = self.ambient_k;
-        let t = state.resources.get_or_insert_with(|| Temperature {
-            kelvin: vec![ambient; n],
-        });
-        if t.kelvin.len() != n {
-            return Err(bad(format!(
-                "the Temperature resource has {} values for {n} particles",
-                t.kelvin.len()
-            )));
-        }
+        let t = state
+            .resources
+            .remove::<Temperature>()
+            .unwrap_or(Temperature {
+                kelvin: vec![self.ambient_k; n],
+            });
+        state.resources.insert_particle_data(t);
         state.ledger.register(CONVECTED);
         Ok(())
     }
@@ -151,7 +166,7 @@ fn hot_grains(steps: u64) -> (State, Pipeline) {
         state.particles.push(spec, 2650.0);
     }
     // the grains start hot: insert the temperatures before the pipeline is built
-    state.resources.insert(Temperature {
+    state.resources.insert_particle_data(Temperature {
         kelvin: vec![573.0; 5],
     });
     let mut stages = StageList::new();
@@ -214,6 +229,16 @@ mod tests {
     }
 
     #[test]
+    fn temperatures_follow_the_particles_that_are_kept() {
+        let (mut state, _) = hot_grains(10);
+        let before = state.resources.get::<Temperature>().unwrap().kelvin.clone();
+        state.retain_particles(&[true, false, true, false, true]);
+        let after = &state.resources.get::<Temperature>().unwrap().kelvin;
+        assert_eq!(after, &[before[0], before[2], before[4]]);
+        assert_eq!(state.particles.len(), 3);
+    }
+
+    #[test]
     fn a_temperature_list_of_the_wrong_length_is_refused() {
         let mut state = State::new(vec![Material::default()]);
         state.resources.insert(Temperature {
@@ -225,6 +250,10 @@ mod tests {
             heat_capacity_j_kg_k: 790.0,
         })];
         let e = Pipeline::build(stages, TimeStepControl::Fixed(1e-3), &mut state).unwrap_err();
-        assert!(e.to_string().contains("1 values for 0 particles"), "{e}");
+        assert!(
+            e.to_string()
+                .contains("per-particle data Temperature has 1 values for 0 particles"),
+            "{e}"
+        );
     }
 }

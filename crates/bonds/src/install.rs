@@ -92,7 +92,7 @@ pub fn install_bonds_removing_loose(
         bonded[state.bonds.i[k] as usize] = true;
         bonded[state.bonds.j[k] as usize] = true;
     }
-    state.particles.retain(&bonded);
+    state.retain_particles(&bonded);
     state.bonds = Default::default();
     Ok((
         install_bonds(state, params, opts)?,

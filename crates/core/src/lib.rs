@@ -58,7 +58,7 @@ pub use material::{series, Material, MaterialId};
 pub use ownership::ownership_table;
 pub use particles::{ParticleShape, ParticleSpec, Particles};
 pub use pipeline::{Pipeline, PipelineError, StageKey, StageList, TimeStepControl};
-pub use resources::{DataId, Resource, Resources};
+pub use resources::{DataId, ParticleData, Resource, Resources};
 pub use stage::{Access, DtBound, Field, Phase, Stage, StageError};
 pub use walls::{closest_on_segment, Wall, WallGeometry, WallId, Walls};
 
@@ -126,6 +126,14 @@ impl State {
             materials,
             ..Default::default()
         }
+    }
+
+    /// Removes the particles with `keep[i] == false` from the particle arrays and from every
+    /// per-particle resource ([`ParticleData`]), keeping the order of the others. Contacts and
+    /// bonds refer to particle indices: remove particles before they are built.
+    pub fn retain_particles(&mut self, keep: &[bool]) {
+        self.particles.retain(keep);
+        self.resources.retain_particles(keep);
     }
 
     /// Total kinetic energy (translational + rotational) in joules.

@@ -55,6 +55,18 @@ pub enum PipelineError {
         /// The phase.
         phase: Phase,
     },
+    /// A per-particle resource does not have one value per particle.
+    #[error(
+        "the per-particle data {name} has {len} values for {particles} particles; make it with one value per particle (and remove particles with State::retain_particles)"
+    )]
+    ParticleDataLength {
+        /// The resource's type name.
+        name: String,
+        /// Its length.
+        len: usize,
+        /// The particle count.
+        particles: usize,
+    },
     /// Two stages have the same name.
     #[error("two stages are named `{0}`; stage names must be unique")]
     DuplicateName(String),
@@ -272,6 +284,14 @@ impl Pipeline {
         };
         for &k in &p.order {
             p.stages[k].setup(state)?;
+        }
+        let n = state.particles.len();
+        if let Some((id, len)) = state.resources.particle_count_mismatch(n) {
+            return Err(PipelineError::ParticleDataLength {
+                name: id.short_name().to_string(),
+                len,
+                particles: n,
+            });
         }
         p.set_first_dt(state)?;
         Ok(p)
@@ -671,6 +691,32 @@ mod tests {
         assert!(
             err.to_string().contains("exceeds the critical step"),
             "{err}"
+        );
+    }
+
+    #[test]
+    fn per_particle_data_of_the_wrong_length_is_refused() {
+        #[derive(Debug, Clone)]
+        struct Spin(Vec<f64>);
+        impl crate::Resource for Spin {}
+        impl crate::ParticleData for Spin {
+            fn len(&self) -> usize {
+                self.0.len()
+            }
+            fn retain(&mut self, _: &[bool]) {}
+        }
+        let mut s = State::default();
+        s.resources.insert_particle_data(Spin(vec![0.0; 3]));
+        let log = Default::default();
+        let stages = vec![probe("a", Phase::Force, false, Some(1.0), &log)];
+        let err = Pipeline::build(stages, TimeStepControl::Fixed(1e-3), &mut s).unwrap_err();
+        assert_eq!(
+            err,
+            PipelineError::ParticleDataLength {
+                name: "Spin".into(),
+                len: 3,
+                particles: 0
+            }
         );
     }
 

@@ -8,9 +8,11 @@
 //! writers and readers and the ownership table lists it (the idea of Bevy's resources and of
 //! LAMMPS's `fix property/atom`).
 //!
-//! Per-particle data is a `Vec` indexed like [`crate::Particles`]; the stage that owns it checks
-//! its length against the particle count in [`crate::Stage::setup`]. There is at most one
-//! value of each type; use a newtype to keep two of one kind.
+//! Per-particle data (a value per particle, indexed like [`crate::Particles`]) implements
+//! [`ParticleData`] as well and goes in with [`Resources::insert_particle_data`]: it then follows
+//! the particles when [`crate::State::retain_particles`] removes some, and
+//! [`crate::Pipeline::build`] refuses to start when its length is not the particle count.
+//! There is at most one value of each type; use a newtype to keep two of one kind.
 
 use std::any::{Any, TypeId};
 use std::fmt;
@@ -18,6 +20,37 @@ use std::fmt;
 /// Data that can live in [`Resources`]: a plain type that can be cloned (a [`crate::State`] is
 /// cloned whole) and shared between the threads of a stage.
 pub trait Resource: Any + Send + Sync + Clone + fmt::Debug {}
+
+/// A [`Resource`] holding one value per particle (LAMMPS's `fix property/atom`).
+pub trait ParticleData: Resource {
+    /// Number of particles it has values for.
+    fn len(&self) -> usize;
+    /// Whether it holds no value.
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    /// Keeps the values of the particles with `keep[i]`, in order (the particles
+    /// [`crate::Particles::retain`] keeps).
+    fn retain(&mut self, keep: &[bool]);
+}
+
+/// The per-particle operations of a slot that holds [`ParticleData`].
+#[derive(Clone, Copy)]
+struct ParticleOps {
+    len: fn(&dyn Any) -> usize,
+    retain: fn(&mut dyn Any, &[bool]),
+}
+
+fn particle_ops<T: ParticleData>() -> ParticleOps {
+    ParticleOps {
+        len: |r| r.downcast_ref::<T>().map_or(0, T::len),
+        retain: |r, keep| {
+            if let Some(t) = r.downcast_mut::<T>() {
+                t.retain(keep)
+            }
+        },
+    }
+}
 
 /// Object-safe face of a [`Resource`] (clone and downcast through a box).
 trait DynResource: Any + Send + Sync + fmt::Debug {
@@ -89,6 +122,7 @@ impl fmt::Debug for DataId {
 struct Slot {
     id: DataId,
     value: Box<dyn DynResource>,
+    particle: Option<ParticleOps>,
 }
 
 /// A typed store of physics data: at most one value per [`Resource`] type, kept in insertion
@@ -107,6 +141,7 @@ impl Clone for Resources {
                 .map(|s| Slot {
                     id: s.id,
                     value: s.value.clone_box(),
+                    particle: s.particle,
                 })
                 .collect(),
         }
@@ -128,8 +163,18 @@ impl Resources {
 
     /// Inserts `value`, returning the value of that type it replaces.
     pub fn insert<T: Resource>(&mut self, value: T) -> Option<T> {
+        self.insert_slot(value, None)
+    }
+
+    /// Inserts per-particle `value` (see [`ParticleData`]), returning the value it replaces.
+    pub fn insert_particle_data<T: ParticleData>(&mut self, value: T) -> Option<T> {
+        self.insert_slot(value, Some(particle_ops::<T>()))
+    }
+
+    fn insert_slot<T: Resource>(&mut self, value: T, particle: Option<ParticleOps>) -> Option<T> {
         match self.position(TypeId::of::<T>()) {
             Some(k) => {
+                self.slots[k].particle = particle;
                 let old = std::mem::replace(&mut self.slots[k].value, Box::new(value));
                 Some(*downcast::<T>(old))
             }
@@ -137,10 +182,31 @@ impl Resources {
                 self.slots.push(Slot {
                     id: DataId::of::<T>(),
                     value: Box::new(value),
+                    particle,
                 });
                 None
             }
         }
+    }
+
+    /// Keeps the values of the particles with `keep[i]` in every per-particle resource.
+    pub fn retain_particles(&mut self, keep: &[bool]) {
+        for s in &mut self.slots {
+            if let Some(ops) = s.particle {
+                let any: &mut dyn Any = s.value.as_mut();
+                (ops.retain)(any, keep);
+            }
+        }
+    }
+
+    /// The first per-particle resource whose length is not `particles`: `(its id, its length)`.
+    pub fn particle_count_mismatch(&self, particles: usize) -> Option<(DataId, usize)> {
+        self.slots.iter().find_map(|s| {
+            let ops = s.particle?;
+            let any: &dyn Any = s.value.as_ref();
+            let n = (ops.len)(any);
+            (n != particles).then_some((s.id, n))
+        })
     }
 
     /// The value of type `T`, if one was inserted.
@@ -224,6 +290,39 @@ mod tests {
         assert_eq!(format!("{:?}", DataId::of::<Temperature>()), "Temperature");
         assert_eq!(DataId::of::<Count>(), DataId::of::<Count>());
         assert_ne!(DataId::of::<Count>(), DataId::of::<Temperature>());
+    }
+
+    #[derive(Debug, Clone, PartialEq)]
+    struct Charge(Vec<f64>);
+    impl Resource for Charge {}
+    impl ParticleData for Charge {
+        fn len(&self) -> usize {
+            self.0.len()
+        }
+        fn retain(&mut self, keep: &[bool]) {
+            let mut k = 0;
+            self.0.retain(|_| {
+                k += 1;
+                keep[k - 1]
+            });
+        }
+    }
+
+    #[test]
+    fn per_particle_data_follows_a_retain_and_reports_a_wrong_length() {
+        let mut r = Resources::default();
+        r.insert(Count(1));
+        r.insert_particle_data(Charge(vec![1.0, 2.0, 3.0, 4.0]));
+        assert_eq!(r.particle_count_mismatch(4), None);
+        r.retain_particles(&[true, false, true, false]);
+        assert_eq!(r.get::<Charge>(), Some(&Charge(vec![1.0, 3.0])));
+        assert_eq!(r.get::<Count>(), Some(&Count(1)));
+        let (id, n) = r.particle_count_mismatch(4).unwrap();
+        assert_eq!((id.short_name(), n), ("Charge", 2));
+        // a clone keeps the per-particle operations
+        let mut c = r.clone();
+        c.retain_particles(&[false, true]);
+        assert_eq!(c.get::<Charge>(), Some(&Charge(vec![3.0])));
     }
 
     #[test]
