@@ -59,6 +59,16 @@ pub enum ScenarioError {
         /// Valid range.
         valid: String,
     },
+    /// A setting the case does not use was given a value other than its default.
+    #[error("{origin}: {message}")]
+    Unused {
+        /// Where.
+        origin: Origin,
+        /// Dotted path of the setting (`contact`, `seed`).
+        path: String,
+        /// What the case does instead and what to set, starting with the path.
+        message: String,
+    },
     /// `--set` names a path that does not exist.
     #[error("--set {key}: no such field; nearest valid paths: {suggestions}")]
     UnknownPath {

@@ -24,7 +24,7 @@ pub mod overrides;
 pub mod report;
 
 pub use error::{Origin, ScenarioError};
-pub use format::{Ladder, Scenario, Setup};
+pub use format::{FieldError, Ladder, Scenario, Setup, TopLevel};
 pub use report::{
     CaseOutcome, ConvergenceReport, CurveStyle, Figure, FigureCurve, LevelRun, Metric, Order,
     RunSummary, Series,
@@ -66,14 +66,18 @@ pub fn validate(
     overrides: &[String],
 ) -> Result<(), ScenarioError> {
     if let Some(e) = sc.validate().into_iter().next() {
-        let target = normalize_path(&e.path);
+        let target = normalize_path(e.path());
+        // the last `--set` of that field, of a field inside it (`contact.skin_m` for the block
+        // `contact`), or of a block holding it
         let from_set = overrides.iter().rev().find(|a| {
             let k = normalize_path(a.split('=').next().unwrap_or(""));
-            target == k || target.starts_with(&format!("{k}."))
+            target == k
+                || target.starts_with(&format!("{k}."))
+                || k.starts_with(&format!("{target}."))
         });
         let origin = if let Some(a) = from_set {
             Origin::Override(a.clone())
-        } else if let Some((line, col)) = error::locate(source, &e.path) {
+        } else if let Some((line, col)) = error::locate(source, e.path()) {
             Origin::File {
                 path: path.into(),
                 line,
@@ -82,11 +86,18 @@ pub fn validate(
         } else {
             Origin::FileDefault(path.into())
         };
-        return Err(ScenarioError::Range {
-            origin,
-            path: e.path,
-            value: e.value,
-            valid: e.valid,
+        return Err(match e {
+            FieldError::Range { path, value, valid } => ScenarioError::Range {
+                origin,
+                path,
+                value,
+                valid,
+            },
+            FieldError::Unused { path, message } => ScenarioError::Unused {
+                origin,
+                path,
+                message,
+            },
         });
     }
     Ok(())

@@ -1,24 +1,155 @@
-//! The study cases, one module each, and the set-up they share.
+//! The study cases, one module each, grouped by family (`dry`, `wet`, `lab`, `hydro`; the
+//! `thermal` and `proppant` cases will go to folders of their own), the one table that
+//! registers them ([`Setup`]) and the set-up they share (pipeline builders, time control).
+//!
+//! A case is a parameter struct (its `setup` block) that implements [`Case`]: its kebab name,
+//! the top-level settings it uses, its validation and its run. Adding a case is one module and
+//! one line of the `cases!` table below; the table generates the [`Setup`] enum (the `setup:
+//! Variant((...))` of the files), its validation and its run dispatch.
 
 use crate::error::ScenarioError;
-use crate::format::{Scenario, Setup};
+use crate::format::Scenario;
+pub use crate::format::{Check, TopLevel};
 use crate::report::{log_grid, CaseOutcome, CurveStyle, Figure};
 use hfdem_core::{
     Access, Phase, Pipeline, PipelineError, Stage, StageError, StageList, State, TimeStepControl,
 };
 use hfdem_particles::{Gravity, Leapfrog, LinearContact, LinearContactParams};
 use hfdem_record::{RecordStage, SharedRecorder};
+use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
-pub mod collision_pair;
-pub mod gravity_packing;
+pub mod dry;
 pub mod hydro;
 pub mod lab;
-pub mod restitution_dry;
-pub mod restitution_wet;
-pub mod rough_wall_slide;
-pub mod two_sphere_collision;
+pub mod wet;
+
+/// One study case: the parameter struct of its `setup` block, with what the runner needs to
+/// know of it. Implemented once per case module and registered by one line of the `cases!`
+/// table in this module.
+pub trait Case {
+    /// The case's name in reports and errors (kebab case, as its file name: `ucs`,
+    /// `restitution-dry`).
+    const KIND: &'static str;
+    /// The top-level settings of the [`Scenario`] the case uses. A scenario that sets any other
+    /// (gives it a value other than its default) is rejected with a message naming the setting,
+    /// the case and [`Case::instead`].
+    const USES: &'static [TopLevel];
+    /// Why the case does not use `block` (one it does not list in [`Case::USES`]) and what to
+    /// set instead, e.g. `(its contacts follow setup.rock); remove it or set setup.rock.*`.
+    fn instead(block: TopLevel) -> String;
+    /// Adds every field of the case's block that is out of range (or a setting it refuses) to
+    /// `c`, with the dotted path a user would write in `--set` (`setup.x`, `setup.pair.0`,
+    /// `setup.list[k]`). `sc` is the whole scenario (gravity, material, ...).
+    fn validate(&self, sc: &Scenario, c: &mut Check);
+    /// Runs the case on a validated scenario `sc` (whose `setup` is `self`).
+    fn run(&self, sc: &Scenario, ctx: &mut CaseContext) -> Result<CaseOutcome, ScenarioError>;
+}
+
+/// Refuses every top-level setting that `C` does not use but `sc` sets.
+fn check_unused<C: Case>(sc: &Scenario, c: &mut Check) {
+    for block in TopLevel::ALL {
+        if !C::USES.contains(&block) && block.is_set(sc) {
+            c.unused(
+                block.path(),
+                format!(
+                    "{}: the {} case does not use the top-level {} {}",
+                    block.path(),
+                    C::KIND,
+                    block.label(),
+                    C::instead(block)
+                ),
+            );
+        }
+    }
+}
+
+/// The table of cases: `Variant => Type`, one line each (with its doc comment). `Variant` is
+/// the name written in the files (`setup: Variant((...))`), `Type` the parameter struct, which
+/// implements [`Case`]. Generates [`Setup`] and its dispatch.
+macro_rules! cases {
+    ($($(#[$doc:meta])* $variant:ident => $ty:ty,)*) => {
+        /// The study cases and their parameters: the `setup` block of a scenario.
+        #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+        pub enum Setup {
+            $($(#[$doc])* $variant($ty),)*
+        }
+
+        impl Setup {
+            /// The variant name, as written in the file (`Ucs`).
+            pub fn kind(&self) -> &'static str {
+                match self {
+                    $(Setup::$variant(_) => stringify!($variant),)*
+                }
+            }
+
+            /// The case's name in reports ([`Case::KIND`]: `ucs`).
+            pub fn case_name(&self) -> &'static str {
+                match self {
+                    $(Setup::$variant(_) => <$ty as Case>::KIND,)*
+                }
+            }
+
+            /// The top-level settings the case uses ([`Case::USES`]).
+            pub fn uses(&self) -> &'static [TopLevel] {
+                match self {
+                    $(Setup::$variant(_) => <$ty as Case>::USES,)*
+                }
+            }
+
+            /// The case's checks: the top-level settings it does not use but `sc` sets, then
+            /// its own fields.
+            pub(crate) fn validate(&self, sc: &Scenario, c: &mut Check) {
+                match self {
+                    $(Setup::$variant(s) => {
+                        check_unused::<$ty>(sc, c);
+                        s.validate(sc, c);
+                    })*
+                }
+            }
+
+            /// Runs the case.
+            pub fn run(&self, sc: &Scenario, ctx: &mut CaseContext) -> Result<CaseOutcome, ScenarioError> {
+                match self {
+                    $(Setup::$variant(s) => s.run(sc, ctx),)*
+                }
+            }
+        }
+    };
+}
+
+cases! {
+    /// A particle dropped on a wall; restitution against `exp(-pi b / sqrt(1 - b^2))`.
+    RestitutionDry => dry::restitution_dry::RestitutionDry,
+    /// An oblique frictional collision of two particles; momentum and energy balance.
+    CollisionPair => dry::collision_pair::CollisionPair,
+    /// Particles poured into a box and settled; packing fraction and coordination.
+    GravityPacking => dry::gravity_packing::GravityPacking,
+    /// A particle sliding, then rolling, down an inclined polyline wall.
+    RoughWallSlide => dry::rough_wall_slide::RoughWallSlide,
+    /// A sand sphere dropped on a wall through a viscous fluid; e(St) against the literature.
+    RestitutionWet => wet::restitution_wet::RestitutionWet,
+    /// Two spheres colliding head on in a viscous fluid; e against the binary Stokes number.
+    TwoSphereCollision => wet::two_sphere_collision::TwoSphereCollision,
+    /// A bonded specimen pulled apart by its grips: the direct tensile strength.
+    DirectTension => lab::direct_tension::DirectTension,
+    /// A bonded specimen compressed between platens: UCS, Young's modulus, Poisson's ratio.
+    Ucs => lab::ucs::Ucs,
+    /// Confined compression at several confinements: peak strengths and Mohr-Coulomb fit.
+    Biaxial => lab::biaxial::Biaxial,
+    /// A bonded disk split between platens: Brazilian strength, size effect, toughness.
+    Brazilian => lab::brazilian::Brazilian,
+    /// Steady flow through a bonded specimen: network permeability (Darcy), and the exact check
+    /// on a hexagonal packing.
+    DarcyPermeability => hydro::darcy::DarcyPermeability,
+    /// Fluid injected into a borehole in confined bonded granite: breakdown and the fracture.
+    Hydrofrac => hydro::hydrofrac::Hydrofrac,
+    /// The study's viscosity x aperture sweep of `Hydrofrac`, run in parallel.
+    HydrofracViscosity => hydro::viscosity::HydrofracViscosity,
+    /// Borehole pressure ramps at several strain rates: initiation pressure against rate.
+    HydrofracLoadingRate => hydro::loading_rate::HydrofracLoadingRate,
+}
 
 /// What a case gets from the runner besides its scenario: progress reporting, the recorder and
 /// the interrupt flag. Cases build their pipelines with [`dry`], which adds the recording and
@@ -56,22 +187,7 @@ impl<'a> CaseContext<'a> {
 
 /// Runs the case named by the scenario's `setup`.
 pub fn run(sc: &Scenario, ctx: &mut CaseContext) -> Result<CaseOutcome, ScenarioError> {
-    match &sc.setup {
-        Setup::RestitutionDry(s) => restitution_dry::run(sc, s, ctx),
-        Setup::CollisionPair(s) => collision_pair::run(sc, s, ctx),
-        Setup::GravityPacking(s) => gravity_packing::run(sc, s, ctx),
-        Setup::RoughWallSlide(s) => rough_wall_slide::run(sc, s, ctx),
-        Setup::RestitutionWet(s) => restitution_wet::run(sc, s, ctx),
-        Setup::TwoSphereCollision(s) => two_sphere_collision::run(sc, s, ctx),
-        Setup::DirectTension(s) => lab::direct_tension::run(sc, s, ctx),
-        Setup::Ucs(s) => lab::ucs::run(sc, s, ctx),
-        Setup::Biaxial(s) => lab::biaxial::run(sc, s, ctx),
-        Setup::Brazilian(s) => lab::brazilian::run(sc, s, ctx),
-        Setup::DarcyPermeability(s) => hydro::darcy::run(sc, s, ctx),
-        Setup::Hydrofrac(s) => hydro::hydrofrac::run(sc, s, ctx),
-        Setup::HydrofracViscosity(s) => hydro::sweeps::run_viscosity(sc, s, ctx),
-        Setup::HydrofracLoadingRate(s) => hydro::sweeps::run_loading_rate(sc, s, ctx),
-    }
+    sc.setup.run(sc, ctx)
 }
 
 /// Stops the run at the end of a step once the interrupt flag is set. Phase `Monitor`.

@@ -6,10 +6,12 @@
 //!
 //! The skeleton is held still (no mechanics): a permeability test at the genesis stress.
 
+use super::fluid_param_checks;
 use crate::cases::lab::{genesis_for, resolve_rock, specimen, specimen_path};
-use crate::cases::{pipeline_error, CaseContext};
+use crate::cases::lab::{lab_checks, LabSpecimens, Rock};
+use crate::cases::{pipeline_error, Case, CaseContext};
 use crate::error::ScenarioError;
-use crate::format::{DarcyPermeability, Scenario};
+use crate::format::{Check, Scenario, TopLevel};
 use crate::report::{CaseOutcome, CurveStyle, Figure, Metric};
 use hfdem_bonds::{install_bonds, specimen::HexBlock, InstallOptions};
 use hfdem_core::{
@@ -18,6 +20,96 @@ use hfdem_core::{
 use hfdem_hydro::{
     Boundaries, Boundary, FluidParams, FluidUpdate, HydroParams, HydroReadout, PoreNetwork,
 };
+use serde::{Deserialize, Serialize};
+
+/// The exact check of `darcy-permeability`: a regular hexagonal packing of equal bonded disks.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HexCheck {
+    /// Disks per row (>= 8).
+    pub columns: usize,
+    /// Rows (>= 4).
+    pub rows: usize,
+    /// Disk radius, m (> 0).
+    pub radius_m: f64,
+}
+
+/// `darcy-permeability` parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DarcyPermeability {
+    /// The rock.
+    #[serde(default)]
+    pub rock: Rock,
+    /// A RON file holding the rock, relative to the scenario file's directory.
+    #[serde(default)]
+    pub rock_file: Option<String>,
+    /// The specimen (first seed).
+    pub specimen: LabSpecimens,
+    /// Fluid (its `initial_aperture_m` is replaced by each of `apertures_m`).
+    #[serde(default)]
+    pub fluid: hfdem_hydro::FluidParams,
+    /// Initial apertures w0 to test, m (each > 0).
+    pub apertures_m: Vec<f64>,
+    /// Inlet minus outlet pressure, Pa (> 0); flow from left to right, top and bottom sealed.
+    pub pressure_difference_pa: f64,
+    /// The exact check.
+    pub hex: HexCheck,
+    /// Relative tolerance of the hexagonal packing's permeability against its closed form (> 0).
+    pub hex_tolerance: f64,
+    /// Largest relative mass-balance error (> 0).
+    pub mass_tolerance: f64,
+}
+
+impl Case for DarcyPermeability {
+    const KIND: &'static str = "darcy-permeability";
+    const USES: &'static [TopLevel] = &[];
+    fn instead(block: TopLevel) -> String {
+        match block {
+            TopLevel::Time => "(the steady flow is solved with backward-Euler steps of 1e9 s, not with the time-step control); remove it".into(),
+            TopLevel::RecordEverySteps => "(its flow solves are not recorded); remove it".into(),
+            other => super::unused_note(other, "setup"),
+        }
+    }
+    fn validate(&self, _sc: &Scenario, c: &mut Check) {
+        let s = self;
+        lab_checks(c, "setup", &s.rock, &s.specimen);
+        fluid_param_checks(c, "setup.fluid", &s.fluid);
+        if s.apertures_m.is_empty() {
+            c.error(
+                "setup.apertures_m".into(),
+                "[]".into(),
+                "at least one aperture > 0 m".into(),
+            );
+        }
+        for (k, &w) in s.apertures_m.iter().enumerate() {
+            c.range(
+                &format!("setup.apertures_m[{k}]"),
+                w,
+                w > 0.0 && w <= 1e-3,
+                "(0, 1e-3] m",
+            );
+        }
+        c.positive(
+            "setup.pressure_difference_pa",
+            s.pressure_difference_pa,
+            " Pa",
+        );
+        c.range(
+            "setup.hex.columns",
+            s.hex.columns as f64,
+            s.hex.columns >= 8,
+            ">= 8",
+        );
+        c.range("setup.hex.rows", s.hex.rows as f64, s.hex.rows >= 4, ">= 4");
+        c.positive("setup.hex.radius_m", s.hex.radius_m, " m");
+        c.positive("setup.hex_tolerance", s.hex_tolerance, "");
+        c.positive("setup.mass_tolerance", s.mass_tolerance, "");
+    }
+    fn run(&self, sc: &Scenario, ctx: &mut CaseContext) -> Result<CaseOutcome, ScenarioError> {
+        run(sc, self, ctx)
+    }
+}
 
 /// A steady state of the network on a still skeleton: backward-Euler steps with a step far
 /// beyond the network's diffusion time until the flow out equals the flow in.

@@ -11,15 +11,81 @@
 //! sigma_max.
 
 use super::{
-    arms, crack_axis, crack_map, extent_along, final_fingerprint, inject, stress_map,
-    tensile_strength, tip_speed, Injection,
+    arms, crack_axis, crack_map, extent_along, final_fingerprint, fluid_param_checks, inject,
+    stress_map, tensile_strength, tip_speed, Injection, TensionSource,
 };
-use crate::cases::CaseContext;
+use crate::cases::lab::{lab_checks, LabSpecimens, Rock};
+use crate::cases::{Case, CaseContext};
 use crate::error::ScenarioError;
-use crate::format::{Hydrofrac, Scenario};
+use crate::format::{Check, Scenario, TopLevel};
 use crate::report::{CaseOutcome, Metric, OutputFile, Series, MAX_SERIES_POINTS};
 use hfdem_bonds::write_crack_csv;
 use hfdem_core::CrackKind;
+use hfdem_core::DVec2;
+use serde::{Deserialize, Serialize};
+
+/// `hydrofrac` parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Hydrofrac {
+    /// The rock.
+    #[serde(default)]
+    pub rock: Rock,
+    /// A RON file holding the rock, relative to the scenario file's directory.
+    #[serde(default)]
+    pub rock_file: Option<String>,
+    /// The block (a square genesis box; the first seed).
+    pub specimen: LabSpecimens,
+    /// Borehole radius, m (> 2 R_max and < a quarter of the block).
+    pub borehole_radius_m: f64,
+    /// Vertical confining stress sigma_max, Pa (> 0).
+    pub sigma_max_pa: f64,
+    /// Horizontal confining stress sigma_min, Pa (> 0, <= sigma_max).
+    pub sigma_min_pa: f64,
+    /// The fluid.
+    #[serde(default)]
+    pub fluid: hfdem_hydro::FluidParams,
+    /// Pressure update.
+    #[serde(default)]
+    pub update: hfdem_hydro::FluidUpdate,
+    /// How the borehole is loaded.
+    pub injection: hfdem_hydro::BoreholeLoading,
+    /// Injection stops after this time at the latest, s (> 0).
+    pub max_injection_time_s: f64,
+    /// After the peak, the run stops once the borehole pressure has fallen by this fraction of
+    /// it, in (0, 1).
+    pub stop_pressure_drop: f64,
+    /// The run also stops once the fracture tip is this fraction of the half block from the
+    /// centre, in (0, 1].
+    pub stop_tip_fraction: f64,
+    /// Samples of the borehole pressure every this many steps (>= 1).
+    pub sample_every_steps: u64,
+    /// Source of T for the breakdown references.
+    pub tension: TensionSource,
+    /// Poisson's ratio for Haimson-Fairhurst, in [0, 0.5).
+    pub poisson_ratio: f64,
+    /// Biot coefficient for Haimson-Fairhurst, in [0, 1].
+    pub biot_coefficient: f64,
+    /// Relative tolerance of the breakdown pressure against Hubbert-Willis (> 0).
+    pub breakdown_tolerance: f64,
+    /// Largest angle between the crack cloud's axis and sigma_max, degrees (> 0).
+    pub orientation_tolerance_deg: f64,
+}
+
+impl Case for Hydrofrac {
+    const KIND: &'static str = "hydrofrac";
+    const USES: &'static [TopLevel] = &[TopLevel::Time, TopLevel::RecordEverySteps];
+    fn instead(block: TopLevel) -> String {
+        super::unused_note(block, "setup")
+    }
+    fn validate(&self, _sc: &Scenario, c: &mut Check) {
+        let s = self;
+        hydrofrac_checks(c, "setup", s);
+    }
+    fn run(&self, sc: &Scenario, ctx: &mut CaseContext) -> Result<CaseOutcome, ScenarioError> {
+        run(sc, self, ctx)
+    }
+}
 
 /// Breakdown references `(Hubbert-Willis, Haimson-Fairhurst)` with zero initial pore pressure.
 pub fn breakdown_references(s: &Hydrofrac, t: f64) -> (f64, f64) {
@@ -349,4 +415,121 @@ pub fn run(
         &inj.state,
     ));
     Ok(out)
+}
+
+/// The checks of a `Hydrofrac` set-up at `path`.
+pub(crate) fn hydrofrac_checks(c: &mut Check, path: &str, s: &Hydrofrac) {
+    lab_checks(c, path, &s.rock, &s.specimen);
+    fluid_param_checks(c, &format!("{path}.fluid"), &s.fluid);
+    let g = &s.specimen.genesis;
+    let rmax = g.radii.max_radius_m();
+    let side = g.width_m.min(g.height_m);
+    c.range(
+        &format!("{path}.borehole_radius_m"),
+        s.borehole_radius_m,
+        s.borehole_radius_m > 2.0 * rmax && s.borehole_radius_m < 0.25 * side,
+        &format!(
+            "({:.4e}, {:.4e}) m: more than 2 R_max, less than a quarter of the block",
+            2.0 * rmax,
+            0.25 * side
+        ),
+    );
+    c.positive(&format!("{path}.sigma_max_pa"), s.sigma_max_pa, " Pa");
+    c.range(
+        &format!("{path}.sigma_min_pa"),
+        s.sigma_min_pa,
+        s.sigma_min_pa > 0.0 && s.sigma_min_pa <= s.sigma_max_pa,
+        "(0, sigma_max_pa] Pa",
+    );
+    let mut hp = hfdem_hydro::HydroParams::new(s.fluid.clone());
+    hp.borehole = Some(hfdem_hydro::Borehole {
+        centre_m: DVec2::ZERO,
+        loading: s.injection.clone(),
+    });
+    if let Err(msg) = hp.validate() {
+        if msg.starts_with("borehole") {
+            c.error(
+                format!("{path}.injection"),
+                msg.clone(),
+                "see the message".into(),
+            );
+        }
+    }
+    c.positive(
+        &format!("{path}.max_injection_time_s"),
+        s.max_injection_time_s,
+        " s",
+    );
+    c.range(
+        &format!("{path}.stop_pressure_drop"),
+        s.stop_pressure_drop,
+        s.stop_pressure_drop > 0.0 && s.stop_pressure_drop < 1.0,
+        "(0, 1)",
+    );
+    c.range(
+        &format!("{path}.stop_tip_fraction"),
+        s.stop_tip_fraction,
+        s.stop_tip_fraction > 0.0 && s.stop_tip_fraction <= 1.0,
+        "(0, 1]",
+    );
+    c.range(
+        &format!("{path}.sample_every_steps"),
+        s.sample_every_steps as f64,
+        s.sample_every_steps >= 1,
+        ">= 1",
+    );
+    match &s.tension {
+        TensionSource::Given {
+            tensile_strength_pa,
+        } => c.positive(
+            &format!("{path}.tension.tensile_strength_pa"),
+            *tensile_strength_pa,
+            " Pa",
+        ),
+        TensionSource::DirectTension {
+            specimen,
+            strain_rate_1_s,
+            grip_depth_radii,
+        } => {
+            if specimen.seeds.is_empty() {
+                c.error(
+                    format!("{path}.tension.specimen.seeds"),
+                    "[]".into(),
+                    "at least one seed".into(),
+                );
+            }
+            c.positive(
+                &format!("{path}.tension.strain_rate_1_s"),
+                *strain_rate_1_s,
+                " 1/s",
+            );
+            c.positive(
+                &format!("{path}.tension.grip_depth_radii"),
+                *grip_depth_radii,
+                "",
+            );
+        }
+    }
+    c.range(
+        &format!("{path}.poisson_ratio"),
+        s.poisson_ratio,
+        (0.0..0.5).contains(&s.poisson_ratio),
+        "[0, 0.5)",
+    );
+    c.range(
+        &format!("{path}.biot_coefficient"),
+        s.biot_coefficient,
+        (0.0..=1.0).contains(&s.biot_coefficient),
+        "[0, 1]",
+    );
+    c.positive(
+        &format!("{path}.breakdown_tolerance"),
+        s.breakdown_tolerance,
+        "",
+    );
+    c.positive(
+        &format!("{path}.orientation_tolerance_deg"),
+        s.orientation_tolerance_deg,
+        " deg",
+    );
 }

@@ -6,16 +6,59 @@
 
 pub mod darcy;
 pub mod hydrofrac;
+pub mod loading_rate;
 pub mod sweeps;
+pub mod viscosity;
 
+use super::lab::LabSpecimens;
 use super::lab::{bonded_stages, genesis_for, servo_speed_cap, specimen, specimen_path};
 use super::{build, pipeline_error, CaseContext};
 use crate::error::ScenarioError;
-use crate::format::{Hydrofrac, Rock, Scenario, TensionSource};
+use crate::format::{Check, Hydrofrac, Rock, Scenario, TopLevel};
 use crate::report::{Colour, MapFigure, MapSegment};
 use hfdem_core::{fingerprint, Crack, CrackKind, DVec2, Pipeline, State};
 use hfdem_hydro::{Borehole, Boundaries, DomainView, HydroParams, HydroReadout, PoreNetwork};
 use hfdem_specimen::{load_or_generate, read_frame, AxisControl, FrameWalls, LoadFrame};
+use serde::{Deserialize, Serialize};
+
+/// Where the tensile strength `T` of the breakdown references comes from.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum TensionSource {
+    /// A given value.
+    Given {
+        /// T, Pa (> 0).
+        tensile_strength_pa: f64,
+    },
+    /// A direct tension test of the same rock (the first seed of `specimen`).
+    DirectTension {
+        /// The tension specimens.
+        specimen: LabSpecimens,
+        /// Strain rate of the grips, 1/s (> 0).
+        strain_rate_1_s: f64,
+        /// Grip depth, largest radii (> 0).
+        grip_depth_radii: f64,
+    },
+}
+
+/// The fluid block of a hydraulic case, through the stage's own range checks.
+pub(crate) fn fluid_param_checks(c: &mut Check, path: &str, f: &hfdem_hydro::FluidParams) {
+    let p = hfdem_hydro::HydroParams::new(f.clone());
+    if let Err(msg) = p.validate() {
+        // the stage's message names the field (`fluid.x = v is outside ...`)
+        let (field, rest) = msg.split_once(" = ").unwrap_or((&msg, ""));
+        let field = field.trim_start_matches("fluid.");
+        let (value, valid) = rest
+            .split_once(" is outside the valid range ")
+            .unwrap_or((rest, ""));
+        c.error(format!("{path}.{field}"), value.into(), valid.into());
+    }
+}
+
+/// What a hydraulic case does instead of the top-level block it does not use: as the lab
+/// cases (`super::lab::unused_note`).
+pub(crate) fn unused_note(block: TopLevel, setup: &str) -> String {
+    super::lab::unused_note(block, setup)
+}
 
 /// One sample of the borehole during injection.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

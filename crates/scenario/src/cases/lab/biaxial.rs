@@ -4,13 +4,59 @@
 //! `q = (1 + sin phi) / (1 - sin phi)` and cohesion `c = C0 (1 - sin phi) / (2 cos phi)`.
 
 use super::{
-    compression, curve_series, fit_line, genesis_for, mean_std, outcome_from, specimen,
-    specimen_path,
+    compression, curve_series, fit_line, genesis_for, lab_checks, mean_std, outcome_from, specimen,
+    specimen_path, LabSpecimens, Rock,
 };
-use crate::cases::CaseContext;
+use crate::cases::{Case, CaseContext};
 use crate::error::ScenarioError;
-use crate::format::{Biaxial, Scenario};
+use crate::format::{Check, Scenario, TopLevel};
 use crate::report::{CaseOutcome, CurveStyle, Figure, Metric, OutputFile};
+use serde::{Deserialize, Serialize};
+
+/// `biaxial` parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Biaxial {
+    /// The rock.
+    #[serde(default)]
+    pub rock: Rock,
+    /// A RON file holding the rock (e.g. written by `cargo xtask calibrate`), relative to the
+    /// scenario file's directory; when set it replaces `rock`.
+    #[serde(default)]
+    pub rock_file: Option<String>,
+    /// The specimens.
+    pub specimen: LabSpecimens,
+    /// Axial strain rate of the platens, 1/s (> 0).
+    pub strain_rate_1_s: f64,
+    /// Confining stresses, Pa (at least two, each > 0).
+    pub confinements_pa: Vec<f64>,
+}
+
+impl Case for Biaxial {
+    const KIND: &'static str = "biaxial";
+    const USES: &'static [TopLevel] = &[TopLevel::Time, TopLevel::RecordEverySteps];
+    fn instead(block: TopLevel) -> String {
+        super::unused_note(block, "setup")
+    }
+    fn validate(&self, _sc: &Scenario, c: &mut Check) {
+        let s = self;
+        lab_checks(c, "setup", &s.rock, &s.specimen);
+        c.positive("setup.strain_rate_1_s", s.strain_rate_1_s, " 1/s");
+        if s.confinements_pa.len() < 2 {
+            c.error(
+                "setup.confinements_pa".into(),
+                format!("{} values", s.confinements_pa.len()),
+                "at least two confinements (the Mohr-Coulomb fit needs them)".into(),
+            );
+        }
+        for (k, &p) in s.confinements_pa.iter().enumerate() {
+            c.positive(&format!("setup.confinements_pa[{k}]"), p, " Pa");
+        }
+    }
+    fn run(&self, sc: &Scenario, ctx: &mut CaseContext) -> Result<CaseOutcome, ScenarioError> {
+        run(sc, self, ctx)
+    }
+}
 
 /// Mohr-Coulomb friction angle (degrees) and cohesion (Pa) from the fit `sigma_1 = c0 + q s3`.
 pub fn mohr_coulomb(c0: f64, q: f64) -> (f64, f64) {

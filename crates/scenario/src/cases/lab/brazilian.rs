@@ -14,15 +14,82 @@
 //!   fitted from the first crack to the peak; `K_Ic = sqrt(E G_c)` with the `ucs` case's E.
 
 use super::{
-    bonded_stages, contact_energy_j, fit_line, genesis_for, mean_std, outcome_from, specimen,
-    specimen_path, LoadPoint, TestResult, SAMPLE_EVERY,
+    bonded_stages, contact_energy_j, fit_line, genesis_for, lab_checks, mean_std, outcome_from,
+    specimen, specimen_path, LabSpecimens, LoadPoint, Rock, TestResult, SAMPLE_EVERY,
 };
-use crate::cases::{build, pipeline_error, CaseContext};
+use crate::cases::{build, pipeline_error, Case, CaseContext};
 use crate::error::ScenarioError;
-use crate::format::{Brazilian, Scenario};
+use crate::format::{Check, Scenario, TopLevel};
 use crate::report::{CaseOutcome, CurveStyle, Figure, Metric, OutputFile};
 use hfdem_core::{DVec2, State, BOND_THICKNESS_M};
 use hfdem_specimen::GenesisParams;
+use serde::{Deserialize, Serialize};
+
+/// `brazilian` parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Brazilian {
+    /// The rock.
+    #[serde(default)]
+    pub rock: Rock,
+    /// A RON file holding the rock (e.g. written by `cargo xtask calibrate`), relative to the
+    /// scenario file's directory; when set it replaces `rock`.
+    #[serde(default)]
+    pub rock_file: Option<String>,
+    /// The specimens (the genesis box is replaced by a square of each diameter).
+    pub specimen: LabSpecimens,
+    /// Disk diameters D, m (each > 8 R_max); the size effect is fitted over D / R_mean.
+    pub diameters_m: Vec<f64>,
+    /// Platen closing rate over the diameter, 1/s (> 0).
+    pub strain_rate_1_s: f64,
+    /// Young's modulus for `K_Ic = sqrt(E G_c)`, Pa (the `ucs` case's E of the same rock;
+    /// null: K_Ic is not reported).
+    pub young_modulus_pa: Option<f64>,
+    /// Reference exponent of the size effect `sigma_B ~ (D/R)^b` (the thesis's fit: -0.54).
+    pub reference_size_exponent: f64,
+}
+
+impl Case for Brazilian {
+    const KIND: &'static str = "brazilian";
+    const USES: &'static [TopLevel] = &[TopLevel::Time, TopLevel::RecordEverySteps];
+    fn instead(block: TopLevel) -> String {
+        super::unused_note(block, "setup")
+    }
+    fn validate(&self, _sc: &Scenario, c: &mut Check) {
+        let s = self;
+        lab_checks(c, "setup", &s.rock, &s.specimen);
+        c.positive("setup.strain_rate_1_s", s.strain_rate_1_s, " 1/s");
+        let rmax = s.specimen.genesis.radii.max_radius_m();
+        if s.diameters_m.is_empty() {
+            c.error(
+                "setup.diameters_m".into(),
+                "[]".into(),
+                "at least one diameter".into(),
+            );
+        }
+        for (k, &d) in s.diameters_m.iter().enumerate() {
+            c.range(
+                &format!("setup.diameters_m[{k}]"),
+                d,
+                d > 8.0 * rmax,
+                &format!("> 8 R_max = {:.4e} m", 8.0 * rmax),
+            );
+        }
+        if s.diameters_m.len() > 1 && !s.specimen.file.contains("{d}") {
+            c.error(
+                "setup.specimen.file".into(),
+                format!("{:?}", s.specimen.file),
+                "a path with {d} when there are several diameters".into(),
+            );
+        }
+        if let Some(e) = s.young_modulus_pa {
+            c.positive("setup.young_modulus_pa", e, " Pa");
+        }
+    }
+    fn run(&self, sc: &Scenario, ctx: &mut CaseContext) -> Result<CaseOutcome, ScenarioError> {
+        run(sc, self, ctx)
+    }
+}
 
 /// One Brazilian test's figures.
 #[derive(Debug, Clone, Default)]

@@ -8,12 +8,57 @@
 //! `cracks.csv` of the first seed.
 
 use super::{
-    curve_series, direct_tension, genesis_for, mean_std, outcome_from, specimen, specimen_path,
+    curve_series, direct_tension, genesis_for, lab_checks, mean_std, outcome_from, specimen,
+    specimen_path, LabSpecimens, Rock,
 };
-use crate::cases::CaseContext;
+use crate::cases::{Case, CaseContext};
 use crate::error::ScenarioError;
-use crate::format::{DirectTension, Scenario};
+use crate::format::{Check, Scenario, TopLevel};
 use crate::report::{CaseOutcome, Metric, OutputFile};
+use serde::{Deserialize, Serialize};
+
+/// `direct-tension` parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DirectTension {
+    /// The rock.
+    #[serde(default)]
+    pub rock: Rock,
+    /// A RON file holding the rock (e.g. written by `cargo xtask calibrate`), relative to the
+    /// scenario file's directory; when set it replaces `rock`.
+    #[serde(default)]
+    pub rock_file: Option<String>,
+    /// The specimens.
+    pub specimen: LabSpecimens,
+    /// Axial strain rate of the grips, 1/s (> 0).
+    pub strain_rate_1_s: f64,
+    /// Depth of each grip (the particles within it of the top and bottom faces), in units of
+    /// the largest radius (> 0).
+    pub grip_depth_radii: f64,
+    /// The reference ratio `sigma_t / sigma_c` (the thesis: 4.37 MPa from 10 MPa, 0.437).
+    pub reference_ratio: f64,
+    /// Relative tolerance of the mean ratio against the reference (> 0).
+    pub tolerance: f64,
+}
+
+impl Case for DirectTension {
+    const KIND: &'static str = "direct-tension";
+    const USES: &'static [TopLevel] = &[TopLevel::Time, TopLevel::RecordEverySteps];
+    fn instead(block: TopLevel) -> String {
+        super::unused_note(block, "setup")
+    }
+    fn validate(&self, _sc: &Scenario, c: &mut Check) {
+        let s = self;
+        lab_checks(c, "setup", &s.rock, &s.specimen);
+        c.positive("setup.strain_rate_1_s", s.strain_rate_1_s, " 1/s");
+        c.positive("setup.grip_depth_radii", s.grip_depth_radii, "");
+        c.positive("setup.reference_ratio", s.reference_ratio, "");
+        c.positive("setup.tolerance", s.tolerance, "");
+    }
+    fn run(&self, sc: &Scenario, ctx: &mut CaseContext) -> Result<CaseOutcome, ScenarioError> {
+        run(sc, self, ctx)
+    }
+}
 
 /// Runs the case.
 pub fn run(

@@ -14,7 +14,8 @@ pub mod ucs;
 
 use super::{build, pipeline_error, CaseContext};
 use crate::error::ScenarioError;
-use crate::format::{LabSpecimens, Rock, Scenario};
+use crate::format::{Check, Scenario, TopLevel};
+use hfdem_bonds::ParallelBondParams;
 use hfdem_bonds::{install_bonds_removing_loose, write_crack_csv, InstallOptions, ParallelBonds};
 use hfdem_core::{
     fingerprint, series, DVec2, Material, Pipeline, StageList, State, BOND_THICKNESS_M,
@@ -24,7 +25,158 @@ use hfdem_specimen::{
     load_or_generate, read_frame, AxisControl, FrameWalls, GenesisParams, LoadFrame, Packing,
     SpecimenSource,
 };
+use serde::{Deserialize, Serialize};
 use std::hash::Hasher;
+
+/// The synthetic rock of the lab cases: particle contacts (PFC2D contact modulus) and parallel
+/// bonds. The defaults are the thesis's granite (Table 2); the contact modulus, which the table
+/// does not give, is taken equal to the bond modulus (as in Potyondy & Cundall 2004, where
+/// `E_c = E_b`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Rock {
+    /// Contact modulus `E_c`, Pa (> 0): particle normal stiffness `k_n = 2 E_c t`.
+    pub contact_modulus_pa: f64,
+    /// Contact stiffness ratio `k_n / k_s` (> 0).
+    pub contact_stiffness_ratio: f64,
+    /// Particle friction coefficient (>= 0).
+    pub friction: f64,
+    /// Particle density, kg/m^3 (> 0).
+    pub density_kg_m3: f64,
+    /// The parallel bonds.
+    pub bonds: ParallelBondParams,
+    /// Pairs with a surface gap up to this fraction of the smallest radius are bonded, in
+    /// [0, 0.5].
+    pub bond_gap_ratio: f64,
+    /// PFC local damping of the tests, in [0, 1) (0.7 for quasi-static tests).
+    pub local_damping: f64,
+}
+
+impl Default for Rock {
+    fn default() -> Self {
+        Self {
+            contact_modulus_pa: 7e9,
+            contact_stiffness_ratio: 2.5,
+            friction: 0.5,
+            density_kg_m3: 2630.0,
+            bonds: ParallelBondParams::default(),
+            bond_gap_ratio: 1e-3,
+            local_damping: 0.7,
+        }
+    }
+}
+
+/// The specimens of a lab case: one genesis per seed, each packing kept in its file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LabSpecimens {
+    /// Genesis parameters (its `seed` is replaced by each of `seeds`; for a Brazilian test the
+    /// box is a square of side D, see the case).
+    pub genesis: GenesisParams,
+    /// Specimen file of each seed, relative to the scenario file's directory; `{seed}` is
+    /// replaced by the seed (and `{d}` by the disk diameter in mm for the Brazilian case). A run
+    /// loads the file when it exists (checking that it was made with this genesis) and writes it
+    /// after genesis when not.
+    pub file: String,
+    /// Seeds, one specimen each (at least one): the macro properties are reported as mean and
+    /// scatter over them.
+    pub seeds: Vec<u64>,
+}
+
+/// The rock, genesis and seeds of a lab case.
+/// The rock, genesis and seeds of a lab case.
+pub(crate) fn lab_checks(c: &mut Check, prefix: &str, rock: &Rock, sp: &LabSpecimens) {
+    c.positive(
+        &format!("{prefix}.rock.contact_modulus_pa"),
+        rock.contact_modulus_pa,
+        " Pa",
+    );
+    c.positive(
+        &format!("{prefix}.rock.contact_stiffness_ratio"),
+        rock.contact_stiffness_ratio,
+        "",
+    );
+    c.range(
+        &format!("{prefix}.rock.friction"),
+        rock.friction,
+        rock.friction >= 0.0,
+        ">= 0",
+    );
+    c.positive(
+        &format!("{prefix}.rock.density_kg_m3"),
+        rock.density_kg_m3,
+        " kg/m^3",
+    );
+    c.range(
+        &format!("{prefix}.rock.bond_gap_ratio"),
+        rock.bond_gap_ratio,
+        (0.0..=0.5).contains(&rock.bond_gap_ratio),
+        "[0, 0.5]",
+    );
+    c.unit_interval(&format!("{prefix}.rock.local_damping"), rock.local_damping);
+    if let Err(hfdem_bonds::BondError::Parameter { name, value, range }) = rock.bonds.validate() {
+        c.error(
+            format!("{prefix}.rock.bonds.{name}"),
+            format!("{value}"),
+            range.into(),
+        );
+    }
+    if let Err(hfdem_specimen::GenesisError::Parameter {
+        field,
+        value,
+        range,
+    }) = sp.genesis.validate()
+    {
+        c.error(
+            format!("{prefix}.specimen.genesis.{field}"),
+            format!("{value}"),
+            range,
+        );
+    }
+    if sp.seeds.is_empty() {
+        c.error(
+            format!("{prefix}.specimen.seeds"),
+            "[]".into(),
+            "at least one seed".into(),
+        );
+    }
+    if sp.file.trim().is_empty() {
+        c.error(
+            format!("{prefix}.specimen.file"),
+            "\"\"".into(),
+            "a file path, e.g. \"specimens/ucs-{seed}.json\"".into(),
+        );
+    }
+    if sp.seeds.len() > 1 && !sp.file.contains("{seed}") {
+        c.error(
+            format!("{prefix}.specimen.file"),
+            format!("{:?}", sp.file),
+            "a path with {seed} when there are several seeds".into(),
+        );
+    }
+}
+
+/// What a lab or hydraulic case does instead of the top-level block it does not use (the
+/// `Case::instead` of these cases); `setup` is the dotted path of the block holding `rock` and
+/// `specimen` (`setup`, or `setup.base` in the sweeps).
+pub(crate) fn unused_note(block: TopLevel, setup: &str) -> String {
+    match block {
+        TopLevel::Seed => format!(
+            "(each specimen is made from its own seed, {setup}.specimen.seeds); remove it or set {setup}.specimen.seeds"
+        ),
+        TopLevel::Gravity => "(the specimens are tested without gravity); remove it".into(),
+        TopLevel::Material => format!(
+            "(the particles' and walls' material follows {setup}.rock); remove it or set {setup}.rock.*"
+        ),
+        TopLevel::Contact => format!(
+            "(its contacts follow {setup}.rock, with a Verlet skin of 0.2 R_min); remove it or set {setup}.rock.*"
+        ),
+        TopLevel::Integrator => format!(
+            "(its local damping is {setup}.rock.local_damping); remove it or set {setup}.rock.local_damping"
+        ),
+        TopLevel::Time | TopLevel::RecordEverySteps => "(the case does not read it); remove it".into(),
+    }
+}
 
 /// The rock of a lab case: `rock`, or the content of `rock_file` (relative to the scenario's
 /// directory) when that is set.

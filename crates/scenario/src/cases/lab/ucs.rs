@@ -9,13 +9,91 @@
 //! Bonnet granite E = 69 GPa, nu = 0.26, UCS = 200 MPa (Potyondy & Cundall 2004).
 
 use super::{
-    compression, curve_series, direct_tension, genesis_for, mean_std, outcome_from, specimen,
-    specimen_path,
+    compression, curve_series, direct_tension, genesis_for, lab_checks, mean_std, outcome_from,
+    specimen, specimen_path, LabSpecimens, Rock,
 };
-use crate::cases::CaseContext;
+use crate::cases::{Case, CaseContext};
 use crate::error::ScenarioError;
-use crate::format::{Scenario, Ucs};
+use crate::format::{Check, Scenario, TopLevel};
 use crate::report::{CaseOutcome, Metric, OutputFile};
+use serde::{Deserialize, Serialize};
+
+/// `ucs` parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Ucs {
+    /// The rock.
+    #[serde(default)]
+    pub rock: Rock,
+    /// A RON file holding the rock (e.g. written by `cargo xtask calibrate`), relative to the
+    /// scenario file's directory; when set it replaces `rock`.
+    #[serde(default)]
+    pub rock_file: Option<String>,
+    /// The specimens.
+    pub specimen: LabSpecimens,
+    /// Axial strain rate of the platens, 1/s (> 0).
+    pub strain_rate_1_s: f64,
+    /// Also pull each specimen apart (`direct-tension` with the grips below) and report
+    /// `UCS / sigma_t`.
+    pub with_tension: bool,
+    /// Grip depth of that tension test, largest radii (> 0).
+    pub grip_depth_radii: f64,
+    /// The 2D parallel-bond range of `UCS / sigma_t` (`docs/physics.md#bonded-rock-lab-tests`: about 4-8), (low, high).
+    pub ucs_over_tension_range: (f64, f64),
+    /// Quasi-static check: the first seed is compressed again at this fraction of
+    /// `strain_rate_1_s`, in (0, 1) (0: no check; default 0.5). Its UCS and E must agree with
+    /// the first run within `rate_check_tolerance`, or the loading is too fast to be
+    /// quasi-static.
+    #[serde(default = "default_rate_check_fraction")]
+    pub rate_check_fraction: f64,
+    /// Relative tolerance of the quasi-static check, in (0, 1) (default 0.05).
+    #[serde(default = "default_rate_check_tolerance")]
+    pub rate_check_tolerance: f64,
+}
+
+fn default_rate_check_fraction() -> f64 {
+    0.5
+}
+
+fn default_rate_check_tolerance() -> f64 {
+    0.05
+}
+
+impl Case for Ucs {
+    const KIND: &'static str = "ucs";
+    const USES: &'static [TopLevel] = &[TopLevel::Time, TopLevel::RecordEverySteps];
+    fn instead(block: TopLevel) -> String {
+        super::unused_note(block, "setup")
+    }
+    fn validate(&self, _sc: &Scenario, c: &mut Check) {
+        let s = self;
+        lab_checks(c, "setup", &s.rock, &s.specimen);
+        c.positive("setup.strain_rate_1_s", s.strain_rate_1_s, " 1/s");
+        c.positive("setup.grip_depth_radii", s.grip_depth_radii, "");
+        let (a, b) = s.ucs_over_tension_range;
+        c.range(
+            "setup.ucs_over_tension_range",
+            a,
+            a > 0.0 && b >= a,
+            "0 < low <= high",
+        );
+        c.range(
+            "setup.rate_check_fraction",
+            s.rate_check_fraction,
+            s.rate_check_fraction >= 0.0 && s.rate_check_fraction < 1.0,
+            "[0, 1) (0: no check)",
+        );
+        c.range(
+            "setup.rate_check_tolerance",
+            s.rate_check_tolerance,
+            s.rate_check_tolerance > 0.0 && s.rate_check_tolerance < 1.0,
+            "(0, 1)",
+        );
+    }
+    fn run(&self, sc: &Scenario, ctx: &mut CaseContext) -> Result<CaseOutcome, ScenarioError> {
+        run(sc, self, ctx)
+    }
+}
 
 /// Runs the case.
 pub fn run(sc: &Scenario, s: &Ucs, ctx: &mut CaseContext) -> Result<CaseOutcome, ScenarioError> {

@@ -58,10 +58,12 @@
 //! drawn over the swept range: Legendre et al. (2006) `exp(-35/St)`, the simple fit
 //! `1 - St_c/St` with `St_c = 10`, and the film theory above.
 
-use super::{build, e_st_figure, new_state, perp, pipeline_error, CaseContext};
+use super::{default_fluid_density, default_true, fluid_checks};
+use crate::cases::{build, e_st_figure, new_state, perp, pipeline_error, Case, CaseContext};
 use crate::error::ScenarioError;
-use crate::format::{RestitutionWet, Scenario};
+use crate::format::{Check, Scenario, TopLevel};
 use crate::report::{CaseOutcome, Metric, Series};
+use hfdem_core::ParticleShape;
 use hfdem_core::{fingerprint_all, DVec2, ParticleSpec, Particles, Stage, State, Wall};
 use hfdem_lubrication::drag::terminal_speed;
 use hfdem_lubrication::film::rigid_sphere_log_factor;
@@ -69,7 +71,148 @@ use hfdem_lubrication::{
     DragLaw, Lubrication, LubricationParams, QuiescentDrag, QuiescentDragParams, FLUID_DRAG,
 };
 use hfdem_particles::{Gravity, Leapfrog, LinearContact, LinearContactParams};
+use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
+
+/// `restitution-wet` parameters: drops through a viscous fluid with the lubrication film
+/// (`hfdem-lubrication`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RestitutionWet {
+    /// Particle radius a, m (> 0).
+    pub radius_m: f64,
+    /// Particle shape (the Stokes number and the film assume `Sphere`).
+    pub shape: ParticleShape,
+    /// Fluid viscosities mu to sweep, Pa s (at least one, each > 0).
+    pub viscosities_pa_s: Vec<f64>,
+    /// Impact Stokes numbers `St = m v / (6 pi mu a^2)` to drop at, for every viscosity (at least
+    /// one, each > 0). The impact speed follows, and the drop height above the shell is
+    /// `v^2 / (2 g)`.
+    pub stokes_numbers: Vec<f64>,
+    /// Largest impact speed run, m/s (> 0): a (viscosity, St) pair that needs more is skipped.
+    pub max_impact_speed_m_s: f64,
+    /// Fluid shell thickness delta, m (> 0): the film acts while the gap is below it.
+    pub shell_thickness_m: f64,
+    /// Minimum gap h_min (roughness scale), m, in (0, shell_thickness_m).
+    pub min_gap_m: f64,
+    /// Whether the film also resists separation.
+    #[serde(default = "default_true")]
+    pub film_on_separation: bool,
+    /// Whether the fluid's drag (Schiller-Naumann) and buoyancy act on the sphere everywhere,
+    /// besides the film (`hfdem_lubrication::QuiescentDrag`; default `false`: gravity and the film
+    /// only). The sphere then still starts just outside its shell at the impact speed of its
+    /// Stokes number, but that speed is no longer the `sqrt(2 g h)` of a drop from rest, the
+    /// rebound height is not measured (drag slows the flight), and the film-theory metrics are
+    /// shown, not judged (the theory leaves drag out).
+    #[serde(default)]
+    pub fluid_drag: bool,
+    /// Fluid density `rho_f`, kg/m^3 (>= 0, below the particle density so that the sphere sinks;
+    /// default 1000): the Reynolds number of the drag and the buoyancy. Used with `fluid_drag`.
+    #[serde(default = "default_fluid_density")]
+    pub fluid_density_kg_m3: f64,
+    /// Bisection steps of the critical Stokes number per viscosity (0 to 40).
+    pub critical_stokes_iterations: u32,
+    /// Stokes numbers at which `e/e_dry` is reported against Legendre et al. (2006) (each > 0;
+    /// each should be in `stokes_numbers`).
+    pub compare_at_stokes: Vec<f64>,
+    /// The collapse and the model-theory metrics are judged from this Stokes number up (> 0).
+    pub judged_from_stokes: f64,
+    /// Relative tolerance of `e/e_dry` and of the critical Stokes number against the model's
+    /// rigid-sphere theory (> 0).
+    pub theory_tolerance: f64,
+    /// Largest spread `(max - min) / mean` of `e/e_dry` between viscosities at one St (> 0).
+    pub collapse_tolerance: f64,
+    /// Largest spread `(max - min) / mean` of the dry e over the impact speeds (> 0).
+    pub dry_tolerance: f64,
+    /// Largest difference between e from the rebound height and e from the velocities (> 0).
+    pub height_velocity_tolerance: f64,
+}
+
+impl Case for RestitutionWet {
+    const KIND: &'static str = "restitution-wet";
+    const USES: &'static [TopLevel] = &[
+        TopLevel::Gravity,
+        TopLevel::Material,
+        TopLevel::Contact,
+        TopLevel::Integrator,
+        TopLevel::Time,
+        TopLevel::RecordEverySteps,
+    ];
+    fn instead(block: TopLevel) -> String {
+        super::unused_note(block)
+    }
+    fn validate(&self, sc: &Scenario, c: &mut Check) {
+        let s = self;
+        c.positive("setup.radius_m", s.radius_m, " m");
+        if s.viscosities_pa_s.is_empty() {
+            c.error(
+                "setup.viscosities_pa_s".into(),
+                "[]".into(),
+                "at least one value > 0 Pa s".into(),
+            );
+        }
+        for (k, &mu) in s.viscosities_pa_s.iter().enumerate() {
+            c.positive(&format!("setup.viscosities_pa_s[{k}]"), mu, " Pa s");
+        }
+        if s.stokes_numbers.is_empty() {
+            c.error(
+                "setup.stokes_numbers".into(),
+                "[]".into(),
+                "at least one value > 0".into(),
+            );
+        }
+        for (k, &st) in s.stokes_numbers.iter().enumerate() {
+            c.positive(&format!("setup.stokes_numbers[{k}]"), st, "");
+        }
+        for (k, &st) in s.compare_at_stokes.iter().enumerate() {
+            c.positive(&format!("setup.compare_at_stokes[{k}]"), st, "");
+        }
+        c.positive("setup.max_impact_speed_m_s", s.max_impact_speed_m_s, " m/s");
+        c.positive("setup.shell_thickness_m", s.shell_thickness_m, " m");
+        c.range(
+            "setup.min_gap_m",
+            s.min_gap_m,
+            s.min_gap_m > 0.0 && s.min_gap_m < s.shell_thickness_m,
+            "(0, setup.shell_thickness_m) m",
+        );
+        c.range(
+            "setup.critical_stokes_iterations",
+            s.critical_stokes_iterations as f64,
+            s.critical_stokes_iterations <= 40,
+            "0 to 40",
+        );
+        fluid_checks(c, s.fluid_drag, s.fluid_density_kg_m3, s.shape);
+        if s.fluid_drag {
+            c.range(
+                "setup.fluid_density_kg_m3",
+                s.fluid_density_kg_m3,
+                s.fluid_density_kg_m3 < sc.material.density_kg_m3,
+                &format!(
+                    "below material.density_kg_m3 = {} kg/m^3 with fluid_drag (the sphere must sink back onto the wall)",
+                    sc.material.density_kg_m3
+                ),
+            );
+        }
+        c.positive("setup.judged_from_stokes", s.judged_from_stokes, "");
+        c.positive("setup.theory_tolerance", s.theory_tolerance, "");
+        c.positive("setup.collapse_tolerance", s.collapse_tolerance, "");
+        c.positive("setup.dry_tolerance", s.dry_tolerance, "");
+        c.positive(
+            "setup.height_velocity_tolerance",
+            s.height_velocity_tolerance,
+            "",
+        );
+        c.range(
+            "gravity_m_s2",
+            sc.gravity_m_s2.length(),
+            sc.gravity_m_s2.length() > 0.0,
+            "non-zero (the drop needs gravity)",
+        );
+    }
+    fn run(&self, sc: &Scenario, ctx: &mut CaseContext) -> Result<CaseOutcome, ScenarioError> {
+        run(sc, self, ctx)
+    }
+}
 
 /// A film-stopped approach below this fraction of the impact speed counts as no rebound.
 const ARREST_FRACTION: f64 = 1e-3;

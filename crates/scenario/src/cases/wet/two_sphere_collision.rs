@@ -34,17 +34,131 @@
 //! the binary points of every viscosity against St on a logarithmic axis with the particle-wall
 //! theory, Legendre et al. (2006) and the simple fit `1 - 10/St`, as in `restitution-wet`.
 
-use super::{build, e_st_figure, new_state, pipeline_error, CaseContext};
+use super::{default_fluid_density, default_true, fluid_checks};
+use crate::cases::{build, e_st_figure, new_state, pipeline_error, Case, CaseContext};
 use crate::error::ScenarioError;
-use crate::format::{Scenario, TwoSphereCollision};
+use crate::format::{Check, Scenario, TopLevel};
 use crate::report::{CaseOutcome, Metric, Series};
+use hfdem_core::ParticleShape;
 use hfdem_core::{fingerprint_all, DVec2, ParticleSpec, Particles, Stage, State};
 use hfdem_lubrication::film::{reduced_radius, rigid_sphere_log_factor};
 use hfdem_lubrication::{
     DragLaw, Lubrication, LubricationParams, QuiescentDrag, QuiescentDragParams, FLUID_DRAG,
 };
 use hfdem_particles::{Leapfrog, LinearContact, LinearContactParams};
+use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
+
+/// `two-sphere-collision` parameters: head-on collisions of two spheres through a viscous fluid
+/// with the lubrication film (`hfdem-lubrication`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TwoSphereCollision {
+    /// Radii of the two spheres, m (> 0).
+    pub radii_m: (f64, f64),
+    /// Particle shape (the Stokes number and the film assume `Sphere`).
+    pub shape: ParticleShape,
+    /// Fluid viscosities mu to sweep, Pa s (at least one, each > 0).
+    pub viscosities_pa_s: Vec<f64>,
+    /// Binary Stokes numbers `St = m* v / (6 pi mu R*^2)` to collide at, with the reduced mass
+    /// `m*` and radius `R*` and the relative approach speed `v` (at least one, each > 0).
+    pub stokes_numbers: Vec<f64>,
+    /// Largest relative approach speed run, m/s (> 0): a pair that needs more is skipped.
+    pub max_relative_speed_m_s: f64,
+    /// Fluid shell thickness delta, m (> 0).
+    pub shell_thickness_m: f64,
+    /// Minimum gap h_min, m, in (0, shell_thickness_m).
+    pub min_gap_m: f64,
+    /// Whether the film also resists separation.
+    #[serde(default = "default_true")]
+    pub film_on_separation: bool,
+    /// Whether the fluid's drag (Schiller-Naumann) acts on both spheres everywhere, besides the
+    /// film (`hfdem_lubrication::QuiescentDrag`; default `false`). The spheres still start just
+    /// outside the shell at the relative speed of their Stokes number; the film-theory metrics
+    /// are then shown, not judged (the theory leaves drag out).
+    #[serde(default)]
+    pub fluid_drag: bool,
+    /// Fluid density `rho_f`, kg/m^3 (>= 0; default 1000): the Reynolds number of the drag. Used
+    /// with `fluid_drag`.
+    #[serde(default = "default_fluid_density")]
+    pub fluid_density_kg_m3: f64,
+    /// Bisection steps of the critical Stokes number per viscosity (0 to 40).
+    pub critical_stokes_iterations: u32,
+    /// Stokes numbers at which `e/e_dry` is reported (each > 0; each should be in
+    /// `stokes_numbers`).
+    pub compare_at_stokes: Vec<f64>,
+    /// Relative tolerance of `e/e_dry` and of the critical Stokes number against the film
+    /// theory of the particle-wall case (> 0).
+    pub theory_tolerance: f64,
+    /// Largest spread `max - min` of `e/e_dry` between viscosities at one St (> 0).
+    pub collapse_tolerance: f64,
+}
+
+impl Case for TwoSphereCollision {
+    const KIND: &'static str = "two-sphere-collision";
+    const USES: &'static [TopLevel] = &[
+        TopLevel::Material,
+        TopLevel::Contact,
+        TopLevel::Integrator,
+        TopLevel::Time,
+        TopLevel::RecordEverySteps,
+    ];
+    fn instead(block: TopLevel) -> String {
+        super::unused_note(block)
+    }
+    fn validate(&self, _sc: &Scenario, c: &mut Check) {
+        let s = self;
+        c.positive("setup.radii_m.0", s.radii_m.0, " m");
+        c.positive("setup.radii_m.1", s.radii_m.1, " m");
+        if s.viscosities_pa_s.is_empty() {
+            c.error(
+                "setup.viscosities_pa_s".into(),
+                "[]".into(),
+                "at least one value > 0 Pa s".into(),
+            );
+        }
+        for (k, &mu) in s.viscosities_pa_s.iter().enumerate() {
+            c.positive(&format!("setup.viscosities_pa_s[{k}]"), mu, " Pa s");
+        }
+        if s.stokes_numbers.is_empty() {
+            c.error(
+                "setup.stokes_numbers".into(),
+                "[]".into(),
+                "at least one value > 0".into(),
+            );
+        }
+        for (k, &st) in s.stokes_numbers.iter().enumerate() {
+            c.positive(&format!("setup.stokes_numbers[{k}]"), st, "");
+        }
+        for (k, &st) in s.compare_at_stokes.iter().enumerate() {
+            c.positive(&format!("setup.compare_at_stokes[{k}]"), st, "");
+        }
+        c.positive(
+            "setup.max_relative_speed_m_s",
+            s.max_relative_speed_m_s,
+            " m/s",
+        );
+        c.positive("setup.shell_thickness_m", s.shell_thickness_m, " m");
+        c.range(
+            "setup.min_gap_m",
+            s.min_gap_m,
+            s.min_gap_m > 0.0 && s.min_gap_m < s.shell_thickness_m,
+            "(0, setup.shell_thickness_m) m",
+        );
+        c.range(
+            "setup.critical_stokes_iterations",
+            s.critical_stokes_iterations as f64,
+            s.critical_stokes_iterations <= 40,
+            "0 to 40",
+        );
+        fluid_checks(c, s.fluid_drag, s.fluid_density_kg_m3, s.shape);
+        c.positive("setup.theory_tolerance", s.theory_tolerance, "");
+        c.positive("setup.collapse_tolerance", s.collapse_tolerance, "");
+    }
+    fn run(&self, sc: &Scenario, ctx: &mut CaseContext) -> Result<CaseOutcome, ScenarioError> {
+        run(sc, self, ctx)
+    }
+}
 
 const ARREST_FRACTION: f64 = 1e-3;
 const MAX_STEPS: u64 = 50_000_000;

@@ -6,12 +6,67 @@
 //! (the strain energy is then zero). The energy ledger books dashpot work with the velocities the
 //! forces were computed from (`v_(n-1/2)`), so the balance closes to `O(dt)`, not to round-off.
 
-use super::{dry, new_state, CaseContext};
+use crate::cases::{dry, new_state, Case, CaseContext};
 use crate::error::ScenarioError;
-use crate::format::{CollisionPair, Scenario};
+use crate::format::{Check, Scenario, TopLevel};
 use crate::report::{CaseOutcome, Metric};
+use hfdem_core::ParticleShape;
 use hfdem_core::{cross, fingerprint, DVec2, ParticleSpec};
 use hfdem_particles::{DAMPING, FRICTION};
+use serde::{Deserialize, Serialize};
+
+/// `collision-pair` parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CollisionPair {
+    /// Radii of the two particles, m (> 0).
+    pub radii_m: (f64, f64),
+    /// Particle shape.
+    pub shape: ParticleShape,
+    /// Relative approach speed, m/s (> 0).
+    pub approach_speed_m_s: f64,
+    /// Impact angle between the approach direction and the line of centres, degrees in [0, 90).
+    pub impact_angle_deg: f64,
+    /// Initial spins of the two particles, rad/s.
+    pub spins_rad_s: (f64, f64),
+    /// Allowed relative error of linear and angular momentum (> 0).
+    pub momentum_tolerance: f64,
+    /// Allowed error of the energy balance, relative to the initial kinetic energy (> 0).
+    pub energy_tolerance: f64,
+}
+
+impl Case for CollisionPair {
+    const KIND: &'static str = "collision-pair";
+    const USES: &'static [TopLevel] = &[
+        TopLevel::Material,
+        TopLevel::Contact,
+        TopLevel::Integrator,
+        TopLevel::Time,
+        TopLevel::RecordEverySteps,
+    ];
+    fn instead(block: TopLevel) -> String {
+        super::unused_note(block)
+    }
+    fn validate(&self, _sc: &Scenario, c: &mut Check) {
+        let s = self;
+        c.positive("setup.radii_m.0", s.radii_m.0, " m");
+        c.positive("setup.radii_m.1", s.radii_m.1, " m");
+        c.positive("setup.approach_speed_m_s", s.approach_speed_m_s, " m/s");
+        c.range(
+            "setup.impact_angle_deg",
+            s.impact_angle_deg,
+            (0.0..90.0).contains(&s.impact_angle_deg),
+            "[0, 90) degrees",
+        );
+        c.range("setup.spins_rad_s.0", s.spins_rad_s.0, true, "finite rad/s");
+        c.range("setup.spins_rad_s.1", s.spins_rad_s.1, true, "finite rad/s");
+        c.positive("setup.momentum_tolerance", s.momentum_tolerance, "");
+        c.positive("setup.energy_tolerance", s.energy_tolerance, "");
+    }
+    fn run(&self, sc: &Scenario, ctx: &mut CaseContext) -> Result<CaseOutcome, ScenarioError> {
+        run(sc, self, ctx)
+    }
+}
 
 /// Runs the collision.
 pub fn run(
@@ -61,7 +116,8 @@ pub fn run(
     let max_steps = 10_000_000u64;
     let mut separated_steps = 0;
     while state.clock.step < max_steps {
-        pipe.step(&mut state).map_err(super::pipeline_error)?;
+        pipe.step(&mut state)
+            .map_err(crate::cases::pipeline_error)?;
         let d = state.particles.position[0].distance(state.particles.position[1]);
         if d < r1 + r2 {
             touched = true;

@@ -16,12 +16,97 @@
 //!   Saarloos 2007, Phys. Rev. E 75:010301; Shen, Papanikolaou, O'Hern & Shattuck 2014, Phys. Rev.
 //!   Lett. 113:128302). Both ranges are set in the scenario file.
 
-use super::{dry, new_state, perp, CaseContext};
+use crate::cases::{dry, new_state, perp, Case, CaseContext};
 use crate::error::ScenarioError;
-use crate::format::{GravityPacking, Scenario};
+use crate::format::{Check, Scenario, TopLevel};
 use crate::report::{CaseOutcome, Metric, Series, MAX_SERIES_POINTS};
+use hfdem_core::ParticleShape;
 use hfdem_core::{fingerprint, DVec2, ParticleSpec, State, Wall};
 use rand::{Rng, SeedableRng};
+use serde::{Deserialize, Serialize};
+
+/// `gravity-packing` parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GravityPacking {
+    /// Number of particles (>= 1).
+    pub count: usize,
+    /// Smallest radius R, m (> 0).
+    pub min_radius_m: f64,
+    /// Largest radius, m (>= min_radius_m); radii uniform in [R, R_max].
+    pub max_radius_m: f64,
+    /// Particle shape.
+    pub shape: ParticleShape,
+    /// Inner box width, in units of the mean diameter (> 2).
+    pub box_width_diameters: f64,
+    /// Settling time, s (> 0).
+    pub settle_time_s: f64,
+    /// The run stops early once the kinetic energy per particle is below this fraction of
+    /// `m_mean g R_mean` (> 0).
+    pub rest_energy_ratio: f64,
+    /// Literature range of the packing fraction, (low, high).
+    pub packing_fraction_range: (f64, f64),
+    /// Literature range of the mean coordination number of non-rattlers, (low, high).
+    pub coordination_range: (f64, f64),
+}
+
+impl Case for GravityPacking {
+    const KIND: &'static str = "gravity-packing";
+    const USES: &'static [TopLevel] = &[
+        TopLevel::Seed,
+        TopLevel::Gravity,
+        TopLevel::Material,
+        TopLevel::Contact,
+        TopLevel::Integrator,
+        TopLevel::Time,
+        TopLevel::RecordEverySteps,
+    ];
+    fn instead(block: TopLevel) -> String {
+        super::unused_note(block)
+    }
+    fn validate(&self, sc: &Scenario, c: &mut Check) {
+        let s = self;
+        c.range("setup.count", s.count as f64, s.count >= 1, ">= 1");
+        c.positive("setup.min_radius_m", s.min_radius_m, " m");
+        c.range(
+            "setup.max_radius_m",
+            s.max_radius_m,
+            s.max_radius_m >= s.min_radius_m,
+            ">= setup.min_radius_m",
+        );
+        c.range(
+            "setup.box_width_diameters",
+            s.box_width_diameters,
+            s.box_width_diameters > 2.0,
+            "> 2",
+        );
+        c.positive("setup.settle_time_s", s.settle_time_s, " s");
+        c.positive("setup.rest_energy_ratio", s.rest_energy_ratio, "");
+        let (a, b) = s.packing_fraction_range;
+        c.range(
+            "setup.packing_fraction_range",
+            a,
+            a > 0.0 && b >= a && b <= 1.0,
+            "0 < low <= high <= 1",
+        );
+        let (a, b) = s.coordination_range;
+        c.range(
+            "setup.coordination_range",
+            a,
+            a > 0.0 && b >= a,
+            "0 < low <= high",
+        );
+        c.range(
+            "gravity_m_s2",
+            sc.gravity_m_s2.length(),
+            sc.gravity_m_s2.length() > 0.0,
+            "non-zero (particles are poured under gravity)",
+        );
+    }
+    fn run(&self, sc: &Scenario, ctx: &mut CaseContext) -> Result<CaseOutcome, ScenarioError> {
+        run(sc, self, ctx)
+    }
+}
 
 /// Builds the poured (unsettled) state: particles on a jittered lattice above the box floor.
 /// Returns the state, the box width and the box height, in the gravity-aligned frame.
@@ -100,7 +185,7 @@ pub fn run(
     let mut ke = vec![(state.clock.time_s, state.kinetic_energy_j())];
     loop {
         pipe.run_steps(&mut state, check_every)
-            .map_err(super::pipeline_error)?;
+            .map_err(crate::cases::pipeline_error)?;
         let t = state.clock.time_s;
         ke.push((t, state.kinetic_energy_j()));
         ctx.progress((t / s.settle_time_s).min(1.0));
@@ -183,11 +268,11 @@ fn measure(
             z[c.j[k] as usize] += 1;
         }
     }
-    for i in 0..n {
+    for (i, zi) in z.iter_mut().enumerate() {
         for &(a, b) in walls {
             let q = hfdem_core::closest_on_segment(a, b, p.position[i]);
             if q.distance(p.position[i]) < p.radius[i] {
-                z[i] += 1;
+                *zi += 1;
             }
         }
     }

@@ -14,11 +14,78 @@
 //! the free-flight energy `u^2 + 2 g y`; the remaining error is the contact's discretisation (and
 //! gravity acting during the contact, `O(g / (omega v))`, kept small by a stiff contact).
 
-use super::{dry, new_state, perp, CaseContext};
+use crate::cases::{dry, new_state, perp, Case, CaseContext};
 use crate::error::ScenarioError;
-use crate::format::{RestitutionDry, Scenario};
+use crate::format::{Check, ContactSettings, Scenario, TopLevel};
 use crate::report::{CaseOutcome, Metric, Series, MAX_SERIES_POINTS};
+use hfdem_core::ParticleShape;
 use hfdem_core::{fingerprint_all, ParticleSpec, Particles, Wall};
+use serde::{Deserialize, Serialize};
+
+/// `restitution-dry` parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RestitutionDry {
+    /// Damping ratios to sweep, each in [0, 1).
+    pub damping_ratios: Vec<f64>,
+    /// Particle radius, m (> 0).
+    pub radius_m: f64,
+    /// Particle shape.
+    pub shape: ParticleShape,
+    /// Drop height above the wall, m (> 0): impact speed sqrt(2 g h).
+    pub drop_height_m: f64,
+    /// Relative error allowed on e for each damping ratio (> 0).
+    pub tolerance: f64,
+}
+
+impl Case for RestitutionDry {
+    const KIND: &'static str = "restitution-dry";
+    const USES: &'static [TopLevel] = &[
+        TopLevel::Gravity,
+        TopLevel::Material,
+        TopLevel::Contact,
+        TopLevel::Integrator,
+        TopLevel::Time,
+        TopLevel::RecordEverySteps,
+    ];
+    fn instead(block: TopLevel) -> String {
+        super::unused_note(block)
+    }
+    fn validate(&self, sc: &Scenario, c: &mut Check) {
+        let s = self;
+        if sc.contact.damping_ratio != ContactSettings::default().damping_ratio {
+            c.unused(
+                "contact.damping_ratio",
+                format!(
+                    "contact.damping_ratio: the {} case does not use the top-level contact.damping_ratio (each run replaces it with one of setup.damping_ratios); remove it or set setup.damping_ratios",
+                    Self::KIND
+                ),
+            );
+        }
+        if s.damping_ratios.is_empty() {
+            c.error(
+                "setup.damping_ratios".into(),
+                "[]".into(),
+                "at least one value in [0, 1)".into(),
+            );
+        }
+        for (k, &b) in s.damping_ratios.iter().enumerate() {
+            c.unit_interval(&format!("setup.damping_ratios[{k}]"), b);
+        }
+        c.positive("setup.radius_m", s.radius_m, " m");
+        c.positive("setup.drop_height_m", s.drop_height_m, " m");
+        c.positive("setup.tolerance", s.tolerance, "");
+        c.range(
+            "gravity_m_s2",
+            sc.gravity_m_s2.length(),
+            sc.gravity_m_s2.length() > 0.0,
+            "non-zero (the drop needs gravity)",
+        );
+    }
+    fn run(&self, sc: &Scenario, ctx: &mut CaseContext) -> Result<CaseOutcome, ScenarioError> {
+        run(sc, self, ctx)
+    }
+}
 
 /// Runs the sweep over damping ratios.
 pub fn run(
@@ -98,7 +165,8 @@ fn drop_once(
             }
         } else if y >= r {
             // First free position after the rebound: one more (free) kick gives u_(k+1/2).
-            pipe.step(&mut state).map_err(super::pipeline_error)?;
+            pipe.step(&mut state)
+                .map_err(crate::cases::pipeline_error)?;
             let u_next = upward(&state);
             let uk = u_next + 0.5 * g * dt;
             let u_out = (uk * uk + 2.0 * g * (y - r)).sqrt();
@@ -123,7 +191,8 @@ fn drop_once(
                 .ok_or_else(|| ScenarioError::Setup("the particle started in contact".into()))?;
             return Ok(if uk > 0.0 { u_out / -u_in } else { 0.0 });
         }
-        pipe.step(&mut state).map_err(super::pipeline_error)?;
+        pipe.step(&mut state)
+            .map_err(crate::cases::pipeline_error)?;
         gap.push((state.clock.time_s, height(&state) - r));
         if touched && state.clock.time_s > 1e3 {
             break;

@@ -14,11 +14,85 @@
 //! Accelerations are least-squares slopes of the down-slope velocity against time, over the
 //! middle 80 % of each phase (away from the launch transient and the stick transition).
 
-use super::{dry, new_state, perp, CaseContext};
+use crate::cases::{dry, new_state, perp, Case, CaseContext};
 use crate::error::ScenarioError;
-use crate::format::{RoughWallSlide, Scenario};
+use crate::format::{Check, Scenario, TopLevel};
 use crate::report::{CaseOutcome, Metric, Series, MAX_SERIES_POINTS};
+use hfdem_core::ParticleShape;
 use hfdem_core::{fingerprint, spin_cross, DVec2, ParticleSpec, Wall};
+use serde::{Deserialize, Serialize};
+
+/// `rough-wall-slide` parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RoughWallSlide {
+    /// Incline angle, degrees in (0, 90).
+    pub incline_deg: f64,
+    /// Particle radius, m (> 0).
+    pub radius_m: f64,
+    /// Particle shape.
+    pub shape: ParticleShape,
+    /// Initial down-slope speed with zero spin (so it first slides), m/s (>= 0).
+    pub initial_speed_m_s: f64,
+    /// Length of each polyline segment, m (> 0).
+    pub segment_length_m: f64,
+    /// Simulated time, s (> 0).
+    pub duration_s: f64,
+    /// Relative error allowed on each acceleration (> 0).
+    pub tolerance: f64,
+}
+
+impl Case for RoughWallSlide {
+    const KIND: &'static str = "rough-wall-slide";
+    const USES: &'static [TopLevel] = &[
+        TopLevel::Gravity,
+        TopLevel::Material,
+        TopLevel::Contact,
+        TopLevel::Integrator,
+        TopLevel::Time,
+        TopLevel::RecordEverySteps,
+    ];
+    fn instead(block: TopLevel) -> String {
+        super::unused_note(block)
+    }
+    fn validate(&self, sc: &Scenario, c: &mut Check) {
+        let s = self;
+        c.range(
+            "setup.incline_deg",
+            s.incline_deg,
+            s.incline_deg > 0.0 && s.incline_deg < 90.0,
+            "(0, 90) degrees",
+        );
+        c.positive("setup.radius_m", s.radius_m, " m");
+        c.range(
+            "setup.initial_speed_m_s",
+            s.initial_speed_m_s,
+            s.initial_speed_m_s >= 0.0,
+            ">= 0 m/s",
+        );
+        c.positive("setup.segment_length_m", s.segment_length_m, " m");
+        c.positive("setup.duration_s", s.duration_s, " s");
+        c.positive("setup.tolerance", s.tolerance, "");
+        c.range(
+            "gravity_m_s2",
+            sc.gravity_m_s2.length(),
+            sc.gravity_m_s2.length() > 0.0,
+            "non-zero (the particle runs down under gravity)",
+        );
+        // Rolling without slip needs mu >= tan(t) k / (1 + k), k = I / (m r^2).
+        let k = s.shape.inertia_kg_m2(1.0, 1.0);
+        let need = s.incline_deg.to_radians().tan() * k / (1.0 + k);
+        c.range(
+            "material.friction",
+            sc.material.friction,
+            sc.material.friction >= need,
+            &format!(">= tan(incline) I/(I + m r^2) = {need:.4}, so that the particle can roll without slip"),
+        );
+    }
+    fn run(&self, sc: &Scenario, ctx: &mut CaseContext) -> Result<CaseOutcome, ScenarioError> {
+        run(sc, self, ctx)
+    }
+}
 
 /// Runs the slide and the roll.
 pub fn run(
@@ -67,7 +141,8 @@ pub fn run(
     // (time, down-slope speed, slip speed of the contact point)
     let mut samples: Vec<(f64, f64, f64)> = vec![];
     while state.clock.time_s < s.duration_s {
-        pipe.step(&mut state).map_err(super::pipeline_error)?;
+        pipe.step(&mut state)
+            .map_err(crate::cases::pipeline_error)?;
         let p = &state.particles;
         let v = p.velocity[0];
         let contact_v = v + spin_cross(p.spin[0], -normal * s.radius_m);

@@ -1,0 +1,221 @@
+//! `hydrofrac-loading-rate`: borehole pressure ramps at several strain rates, every rate a
+//! whole injection run in parallel (`super::sweeps`).
+//!
+//! Loading rate: the borehole pressure ramps at `dP/dt = E eps_dot` (Hooke's law for the radial
+//! stress at the wall, the study's ch. 3.3). The initiation pressure (first crack) is compared
+//! with the quasi-static Kirsch value `3 sigma_min - sigma_max + T` and with the dynamic
+//! strength of Kipp, Grady & Chen (1980), `sigma_f = [9 pi E K_Ic^2 eps_dot / (16 N^2 c)]^(1/3)`,
+//! `c = sqrt(E / rho)`, `N = 1.12` (N is not yet checked against the paper, `docs/physics.md#hydraulic-cases`; it enters as N^(-2/3) only).
+
+use super::hydrofrac::breakdown_references;
+use super::hydrofrac::hydrofrac_checks;
+use super::sweeps::{outcome, prepare, run_points};
+use crate::cases::{Case, CaseContext};
+use crate::error::ScenarioError;
+use crate::format::{Check, Hydrofrac, Scenario, TopLevel};
+use crate::report::{CaseOutcome, CurveStyle, Figure, Metric};
+use hfdem_hydro::BoreholeLoading;
+use serde::{Deserialize, Serialize};
+
+/// `hydrofrac-loading-rate` parameters: pressure ramps `dP/dt = E eps_dot`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HydrofracLoadingRate {
+    /// The case each rate runs (its injection replaced by a ramp).
+    pub base: Hydrofrac,
+    /// Strain rates, 1/s (each > 0).
+    pub strain_rates_1_s: Vec<f64>,
+    /// Pressure at the start of each ramp, Pa (>= 0).
+    pub ramp_start_pa: f64,
+    /// Young's modulus of the rock (the `ucs` case's), Pa (> 0): `dP/dt = E eps_dot`.
+    pub young_modulus_pa: f64,
+    /// Fracture toughness K_Ic for Kipp et al. (1980), Pa m^0.5 (> 0).
+    pub fracture_toughness_pa_m05: f64,
+    /// The study's initiation pressures `(rate, P)`, 1/s and Pa.
+    pub reference_pressures: Vec<(f64, f64)>,
+}
+
+impl Case for HydrofracLoadingRate {
+    const KIND: &'static str = "hydrofrac-loading-rate";
+    const USES: &'static [TopLevel] = &[TopLevel::Time, TopLevel::RecordEverySteps];
+    fn instead(block: TopLevel) -> String {
+        super::unused_note(block, "setup.base")
+    }
+    fn validate(&self, sc: &Scenario, c: &mut Check) {
+        let s = self;
+        super::sweeps::unrecorded_points(sc, &s.base, Self::KIND, c);
+        hydrofrac_checks(c, "setup.base", &s.base);
+        if s.strain_rates_1_s.is_empty() {
+            c.error(
+                "setup.strain_rates_1_s".into(),
+                "[]".into(),
+                "at least one rate > 0 1/s".into(),
+            );
+        }
+        for (k, &r) in s.strain_rates_1_s.iter().enumerate() {
+            c.positive(&format!("setup.strain_rates_1_s[{k}]"), r, " 1/s");
+        }
+        c.range(
+            "setup.ramp_start_pa",
+            s.ramp_start_pa,
+            s.ramp_start_pa >= 0.0,
+            ">= 0 Pa",
+        );
+        c.positive("setup.young_modulus_pa", s.young_modulus_pa, " Pa");
+        c.positive(
+            "setup.fracture_toughness_pa_m05",
+            s.fracture_toughness_pa_m05,
+            " Pa m^0.5",
+        );
+    }
+    fn run(&self, sc: &Scenario, ctx: &mut CaseContext) -> Result<CaseOutcome, ScenarioError> {
+        run_loading_rate(sc, self, ctx)
+    }
+}
+
+/// Kipp, Grady & Chen (1980) dynamic initiation stress, Pa.
+pub fn kipp(e: f64, k_ic: f64, rate: f64, density: f64) -> f64 {
+    let c = (e / density).sqrt();
+    let n = 1.12f64;
+    (9.0 * std::f64::consts::PI * e * k_ic * k_ic * rate / (16.0 * n * n * c)).cbrt()
+}
+
+/// Runs `hydrofrac-loading-rate`.
+pub fn run_loading_rate(
+    sc: &Scenario,
+    s: &HydrofracLoadingRate,
+    ctx: &mut CaseContext,
+) -> Result<CaseOutcome, ScenarioError> {
+    let (base, t) = prepare(sc, &s.base, ctx)?;
+    let (kirsch, _) = breakdown_references(&base, t);
+    let mut cases = Vec::new();
+    for &rate in &s.strain_rates_1_s {
+        let mut h = base.clone();
+        let dpdt = s.young_modulus_pa * rate;
+        h.injection = BoreholeLoading::Ramp {
+            start_pa: s.ramp_start_pa,
+            rate_pa_s: dpdt,
+        };
+        // time to ramp to 5 x the Kirsch value at the most
+        h.max_injection_time_s =
+            (5.0 * kirsch.max(s.ramp_start_pa) - s.ramp_start_pa).max(0.0) / dpdt;
+        cases.push((h, Some(20)));
+    }
+    let points = run_points(sc, &cases, ctx)?;
+    let mut out = outcome(&points);
+    out.metrics.push(Metric::info(
+        "T (direct tension, same rock)",
+        "MPa",
+        t / 1e6,
+    ));
+    out.metrics.push(Metric::info(
+        "Kirsch initiation 3 s_min - s_max + T",
+        "MPa",
+        kirsch / 1e6,
+    ));
+    let mut measured = Vec::new();
+    for (k, p) in points.iter().enumerate() {
+        let rate = s.strain_rates_1_s[k];
+        let pi = p.figures.initiation_pa;
+        measured.push((rate, pi / 1e6));
+        out.metrics.push(Metric::compared(
+            format!("initiation at {rate} 1/s vs Kirsch"),
+            "MPa",
+            pi / 1e6,
+            kirsch / 1e6,
+        ));
+        out.metrics.push(Metric::compared(
+            format!("initiation at {rate} 1/s vs Kipp et al."),
+            "MPa",
+            pi / 1e6,
+            kipp(
+                s.young_modulus_pa,
+                s.fracture_toughness_pa_m05,
+                rate,
+                base.rock.density_kg_m3,
+            ) / 1e6,
+        ));
+        if let Some(r) = s
+            .reference_pressures
+            .iter()
+            .find(|r| (r.0 / rate - 1.0).abs() < 1e-9)
+        {
+            out.metrics.push(Metric::compared(
+                format!("initiation at {rate} 1/s vs the study's PFC2D"),
+                "MPa",
+                pi / 1e6,
+                r.1 / 1e6,
+            ));
+        }
+        out.metrics.push(Metric::info(
+            format!("stopped at {rate} 1/s: {}", p.stop),
+            "-",
+            1.0,
+        ));
+    }
+    // the slope of ln P_i against ln rate over the two fastest rates (Kipp: 1/3)
+    if measured.len() >= 2 {
+        let mut m = measured.clone();
+        m.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let (a, b) = (m[m.len() - 2], m[m.len() - 1]);
+        out.metrics.push(Metric::compared(
+            "d ln P_i / d ln rate over the two fastest rates (Kipp et al.: 1/3)",
+            "-",
+            (b.1 / a.1).ln() / (b.0 / a.0).ln(),
+            1.0 / 3.0,
+        ));
+    }
+    let (lo, hi) = s
+        .strain_rates_1_s
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |a, &r| {
+            (a.0.min(r), a.1.max(r))
+        });
+    let grid = crate::report::log_grid(lo, hi, 60);
+    let mut fig = Figure::new(
+        "initiation-vs-rate",
+        "fracture initiation pressure against strain rate",
+        ("strain rate", "1/s"),
+        ("initiation pressure", "MPa"),
+    )
+    .log_x()
+    .log_y()
+    .curve(
+        "Kirsch (quasi-static)",
+        CurveStyle::Dashed,
+        vec![(lo, kirsch / 1e6), (hi, kirsch / 1e6)],
+    )
+    .curve(
+        format!(
+            "Kipp et al. 1980, K_Ic = {:.2} MPa m^0.5",
+            s.fracture_toughness_pa_m05 / 1e6
+        ),
+        CurveStyle::Line,
+        grid.iter()
+            .map(|&r| {
+                (
+                    r,
+                    kipp(
+                        s.young_modulus_pa,
+                        s.fracture_toughness_pa_m05,
+                        r,
+                        base.rock.density_kg_m3,
+                    ) / 1e6,
+                )
+            })
+            .collect(),
+    );
+    if !s.reference_pressures.is_empty() {
+        fig = fig.curve(
+            "study (PFC2D)",
+            CurveStyle::Points,
+            s.reference_pressures
+                .iter()
+                .map(|r| (r.0, r.1 / 1e6))
+                .collect(),
+        );
+    }
+    fig = fig.curve("hfdem", CurveStyle::Points, measured);
+    out.figures.push(fig);
+    Ok(out)
+}

@@ -1,0 +1,212 @@
+//! `hydrofrac-viscosity`: the study's viscosity x aperture sweep of `hydrofrac`, every point a
+//! whole injection run in parallel (`super::sweeps`).
+
+use super::hydrofrac::breakdown_references;
+use super::hydrofrac::hydrofrac_checks;
+use super::sweeps::{outcome, prepare, run_points};
+use crate::cases::{Case, CaseContext};
+use crate::error::ScenarioError;
+use crate::format::{Check, Hydrofrac, Scenario, TopLevel};
+use crate::report::{CaseOutcome, CurveStyle, Figure, Metric, OutputFile};
+use serde::{Deserialize, Serialize};
+
+/// `hydrofrac-viscosity` parameters: every viscosity with every aperture.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HydrofracViscosity {
+    /// The case each point runs (its fluid viscosity and aperture replaced).
+    pub base: Hydrofrac,
+    /// Viscosities, Pa s (each > 0).
+    pub viscosities_pa_s: Vec<f64>,
+    /// Initial apertures w0, m (each >= 0).
+    pub apertures_m: Vec<f64>,
+}
+
+impl Case for HydrofracViscosity {
+    const KIND: &'static str = "hydrofrac-viscosity";
+    const USES: &'static [TopLevel] = &[TopLevel::Time, TopLevel::RecordEverySteps];
+    fn instead(block: TopLevel) -> String {
+        super::unused_note(block, "setup.base")
+    }
+    fn validate(&self, sc: &Scenario, c: &mut Check) {
+        let s = self;
+        super::sweeps::unrecorded_points(sc, &s.base, Self::KIND, c);
+        hydrofrac_checks(c, "setup.base", &s.base);
+        if s.viscosities_pa_s.is_empty() || s.apertures_m.is_empty() {
+            c.error(
+                "setup.viscosities_pa_s".into(),
+                format!("{} x {}", s.viscosities_pa_s.len(), s.apertures_m.len()),
+                "at least one viscosity and one aperture".into(),
+            );
+        }
+        for (k, &m) in s.viscosities_pa_s.iter().enumerate() {
+            c.range(
+                &format!("setup.viscosities_pa_s[{k}]"),
+                m,
+                (1e-12..=1e4).contains(&m),
+                "1e-12 ..= 1e4 Pa s",
+            );
+        }
+        for (k, &w) in s.apertures_m.iter().enumerate() {
+            c.range(
+                &format!("setup.apertures_m[{k}]"),
+                w,
+                (0.0..=1e-3).contains(&w),
+                "0 ..= 1e-3 m",
+            );
+        }
+    }
+    fn run(&self, sc: &Scenario, ctx: &mut CaseContext) -> Result<CaseOutcome, ScenarioError> {
+        run_viscosity(sc, self, ctx)
+    }
+}
+
+/// Runs `hydrofrac-viscosity`.
+pub fn run_viscosity(
+    sc: &Scenario,
+    s: &HydrofracViscosity,
+    ctx: &mut CaseContext,
+) -> Result<CaseOutcome, ScenarioError> {
+    let (base, t) = prepare(sc, &s.base, ctx)?;
+    let mut cases = Vec::new();
+    for &w0 in &s.apertures_m {
+        for &mu in &s.viscosities_pa_s {
+            let mut h = base.clone();
+            h.fluid.viscosity_pa_s = mu;
+            h.fluid.initial_aperture_m = w0;
+            cases.push((h, None));
+        }
+    }
+    let points = run_points(sc, &cases, ctx)?;
+    let mut out = outcome(&points);
+    let (hw, hf) = breakdown_references(&base, t);
+    out.metrics.push(Metric::info(
+        "T (direct tension, same rock)",
+        "MPa",
+        t / 1e6,
+    ));
+    out.metrics
+        .push(Metric::info("Hubbert-Willis breakdown", "MPa", hw / 1e6));
+    out.metrics
+        .push(Metric::info("Haimson-Fairhurst breakdown", "MPa", hf / 1e6));
+    let mut table = String::from(
+        "viscosity_pa_s,w0_m,breakdown_pa,initiation_pa,tensile_cracks,shear_cracks,arms,pressure_drop,angle_to_sigma_max_deg,length_m,wetted_length_m,speed_m_s,implicit_steps,mass_balance_error,stopped\n",
+    );
+    let nmu = s.viscosities_pa_s.len();
+    let mut figs = [
+        Figure::new(
+            "breakdown-vs-viscosity",
+            "breakdown pressure against viscosity",
+            ("viscosity", "Pa s"),
+            ("breakdown pressure", "MPa"),
+        )
+        .log_x(),
+        Figure::new(
+            "cracks-vs-viscosity",
+            "cracks at the end against viscosity",
+            ("viscosity", "Pa s"),
+            ("cracks", "-"),
+        )
+        .log_x(),
+        Figure::new(
+            "arms-vs-viscosity",
+            "arms of the crack pattern against viscosity (2: one straight fracture)",
+            ("viscosity", "Pa s"),
+            ("arms", "-"),
+        )
+        .log_x(),
+        Figure::new(
+            "pressure-drop-vs-viscosity",
+            "post-peak borehole pressure drop against viscosity",
+            ("viscosity", "Pa s"),
+            ("drop / peak", "-"),
+        )
+        .log_x(),
+    ];
+    for (a, &w0) in s.apertures_m.iter().enumerate() {
+        let pts = &points[a * nmu..(a + 1) * nmu];
+        let mut curves: [Vec<(f64, f64)>; 4] = Default::default();
+        for (k, p) in pts.iter().enumerate() {
+            let mu = s.viscosities_pa_s[k];
+            let f = &p.figures;
+            table += &format!(
+                "{mu:e},{w0:e},{:e},{:e},{},{},{},{:e},{:e},{:e},{:e},{:e},{},{:e},{}\n",
+                f.breakdown_pa,
+                f.initiation_pa,
+                f.tensile,
+                f.shear,
+                f.arms,
+                f.pressure_drop,
+                f.angle_to_sigma_max_deg,
+                f.length_m,
+                f.wetted_length_m,
+                f.speed_m_s,
+                p.implicit_steps,
+                p.mass_error,
+                crate::report::csv_field(&p.stop)
+            );
+            curves[0].push((mu, f.breakdown_pa / 1e6));
+            curves[1].push((mu, (f.tensile + f.shear) as f64));
+            curves[2].push((mu, f.arms as f64));
+            curves[3].push((mu, f.pressure_drop));
+            let tag = format!("mu = {mu:e} Pa s, w0 = {w0:e} m");
+            out.metrics.push(Metric::info(
+                format!("breakdown ({tag})"),
+                "MPa",
+                f.breakdown_pa / 1e6,
+            ));
+            out.metrics.push(Metric::info(
+                format!("cracks ({tag})"),
+                "-",
+                (f.tensile + f.shear) as f64,
+            ));
+            out.metrics
+                .push(Metric::info(format!("arms ({tag})"), "-", f.arms as f64));
+            out.metrics.push(Metric::info(
+                format!("post-peak drop ({tag})"),
+                "-",
+                f.pressure_drop,
+            ));
+            out.metrics.push(Metric::info(
+                format!("angle to sigma_max ({tag})"),
+                "deg",
+                f.angle_to_sigma_max_deg,
+            ));
+            out.metrics.push(Metric::checked(
+                format!("mass balance ({tag})"),
+                "-",
+                p.mass_error,
+                0.0,
+                1e-9,
+            ));
+        }
+        let bd: Vec<f64> = curves[0].iter().map(|p| p.1).collect();
+        let (lo, hi) = bd.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, &v| {
+            (a.0.min(v), a.1.max(v))
+        });
+        out.metrics.push(Metric::info(
+            format!("breakdown spread over viscosities, max/min - 1 (w0 = {w0:e} m; study: nearly independent)"),
+            "-",
+            hi / lo - 1.0,
+        ));
+        for (fig, c) in figs.iter_mut().zip(curves) {
+            *fig = fig
+                .clone()
+                .curve(format!("w0 = {w0:e} m"), CurveStyle::Points, c);
+        }
+    }
+    figs[0] = figs[0].clone().curve(
+        "Hubbert-Willis",
+        CurveStyle::Dashed,
+        vec![
+            (s.viscosities_pa_s[0], hw / 1e6),
+            (s.viscosities_pa_s[nmu - 1], hw / 1e6),
+        ],
+    );
+    out.figures.extend(figs);
+    out.files.push(OutputFile {
+        name: "viscosity-sweep.csv".into(),
+        text: table,
+    });
+    Ok(out)
+}
