@@ -198,3 +198,189 @@ fn fluid_drag_needs_a_sinking_sphere() {
         "{msg}"
     );
 }
+
+#[test]
+fn every_shipped_scenario_parses_and_validates() {
+    let mut n = 0;
+    for entry in std::fs::read_dir(common::scenarios()).unwrap() {
+        let p = entry.unwrap().path();
+        if p.extension().is_some_and(|e| e == "ron") {
+            if let Err(e) = load(&p, &[]) {
+                panic!("{}: {e}", p.display());
+            }
+            n += 1;
+        }
+    }
+    assert!(n >= 14, "only {n} scenarios found");
+}
+
+/// `load(case, sets)` fails with exit code 2, naming the setting, the case and what to set.
+fn refused(case: &str, sets: &[&str], expect: &[&str]) {
+    let p = common::scenarios().join(format!("{case}.ron"));
+    let e = err(&p, sets);
+    assert_eq!(e.exit_code(), 2, "{e}");
+    assert!(matches!(e, ScenarioError::Unused { .. }), "{e:?}");
+    let msg = e.to_string();
+    for s in expect {
+        assert!(msg.contains(s), "{case} {sets:?}: `{s}` not in: {msg}");
+    }
+}
+
+#[test]
+fn lab_cases_refuse_the_top_level_blocks_they_do_not_use() {
+    refused(
+        "ucs",
+        &["contact.skin_m=1e-4"],
+        &[
+            "--set contact.skin_m=1e-4",
+            "contact: the ucs case does not use the top-level contact block",
+            "setup.rock",
+        ],
+    );
+    refused(
+        "ucs",
+        &["material.friction=0.9"],
+        &["material: the ucs case", "material block", "setup.rock"],
+    );
+    refused(
+        "direct-tension",
+        &["integrator.local_damping=0.5"],
+        &[
+            "integrator: the direct-tension case",
+            "setup.rock.local_damping",
+        ],
+    );
+    refused(
+        "biaxial",
+        &["seed=7"],
+        &["seed: the biaxial case", "setup.specimen.seeds"],
+    );
+    refused(
+        "brazilian",
+        &["gravity_m_s2=(0.0, -9.0)"],
+        &["gravity_m_s2: the brazilian case", "without gravity"],
+    );
+}
+
+#[test]
+fn hydraulic_cases_refuse_the_top_level_blocks_they_do_not_use() {
+    refused(
+        "hydrofrac",
+        &["contact.damping_ratio=0.1"],
+        &["contact: the hydrofrac case", "setup.rock"],
+    );
+    refused(
+        "hydrofrac-viscosity",
+        &["material.density_kg_m3=3000"],
+        &["material: the hydrofrac-viscosity case", "setup.base.rock"],
+    );
+    refused(
+        "hydrofrac-loading-rate",
+        &["seed=3"],
+        &[
+            "seed: the hydrofrac-loading-rate case",
+            "setup.base.specimen.seeds",
+        ],
+    );
+    refused(
+        "hydrofrac-viscosity",
+        &[
+            "setup.base.tension=Given(tensile_strength_pa: 4e6)",
+            "record_every_steps=10",
+        ],
+        &[
+            "record_every_steps: the hydrofrac-viscosity case",
+            "not recorded",
+        ],
+    );
+    refused(
+        "darcy-permeability",
+        &["time.safety_factor=0.1"],
+        &["time: the darcy-permeability case", "backward-Euler"],
+    );
+    refused(
+        "darcy-permeability",
+        &["record_every_steps=10"],
+        &["record_every_steps: the darcy-permeability case"],
+    );
+}
+
+#[test]
+fn particle_cases_refuse_the_settings_they_do_not_use() {
+    refused(
+        "collision-pair",
+        &["gravity_m_s2=(0.0, -9.0)"],
+        &["gravity_m_s2: the collision-pair case", "without gravity"],
+    );
+    refused(
+        "two-sphere-collision",
+        &["gravity_m_s2=(0.0, -1.0)"],
+        &[
+            "gravity_m_s2: the two-sphere-collision case",
+            "without gravity",
+        ],
+    );
+    for case in [
+        "collision-pair",
+        "restitution-dry",
+        "rough-wall-slide",
+        "restitution-wet",
+        "two-sphere-collision",
+    ] {
+        refused(
+            case,
+            &["seed=2"],
+            &[&format!("seed: the {case} case"), "no random numbers"],
+        );
+    }
+    refused(
+        "restitution-dry",
+        &["contact.damping_ratio=0.2"],
+        &[
+            "--set contact.damping_ratio=0.2",
+            "contact.damping_ratio: the restitution-dry case",
+            "setup.damping_ratios",
+        ],
+    );
+}
+
+#[test]
+fn an_unused_block_written_in_the_file_is_refused_at_its_line() {
+    let src = std::fs::read_to_string(common::scenarios().join("ucs.ron")).unwrap();
+    let at = src.find("    time:").unwrap();
+    let text = format!("{}    contact: (skin_m: 1e-4),\n{}", &src[..at], &src[at..]);
+    let line = text[..at].matches('\n').count() + 1;
+    let p = write("ucs-contact.ron", &text);
+    let e = err(&p, &[]);
+    assert_eq!(e.exit_code(), 2);
+    let msg = e.to_string();
+    assert!(
+        msg.contains(&format!("ucs-contact.ron:{line}:")) && msg.contains("the ucs case"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn settings_a_case_uses_are_accepted_and_defaults_count_as_unset() {
+    // a block written with its default values is not "set"
+    let p = common::scenarios().join("ucs.ron");
+    load(
+        &p,
+        &[
+            "contact.damping_ratio=0.0".to_string(),
+            "seed=1".to_string(),
+            "time.safety_factor=0.4".to_string(),
+            "record_every_steps=10".to_string(),
+        ],
+    )
+    .unwrap();
+    // the sweep records its direct tension test
+    let p = common::scenarios().join("hydrofrac-viscosity.ron");
+    load(&p, &["record_every_steps=10".to_string()]).unwrap();
+    let p = common::scenarios().join("gravity-packing.ron");
+    load(
+        &p,
+        &["seed=5".to_string(), "gravity_m_s2=(0.0, -3.7)".to_string()],
+    )
+    .unwrap();
+}
