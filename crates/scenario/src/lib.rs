@@ -5,9 +5,15 @@
 //! path, builds the state and the stage pipeline the case needs, runs it, and reports metrics
 //! against their references ([`report::Metric`]) in a [`report::RunSummary`].
 //!
-//! The cases of the study live in [`cases`], one module per case; each reads its own parameters from
-//! the `setup` variant of the [`format::Scenario`]. The file format is documented field by field in
-//! `docs/scenario-format.md`.
+//! The cases of the study live in [`cases`], one module per case, grouped by family
+//! (`cases::dry`, `cases::wet`, `cases::lab`, `cases::hydro`). Each module holds the case's
+//! parameter struct (the `setup` block of a [`format::Scenario`]), which implements
+//! [`cases::Case`]: its name, the top-level settings it uses ([`format::TopLevel`]), its
+//! validation and its run. One line per case in the `cases!` table of [`cases`] registers it and
+//! generates [`Setup`] and its dispatch, so adding a case is one module plus one line.
+//! Validation rejects any top-level setting the case does not use but the scenario sets
+//! ([`ScenarioError::Unused`]): no setting is silently ignored. The file format is documented
+//! field by field in `docs/scenario-format.md`.
 //!
 //! Cases may also report time series ([`report::Series`]); [`converge`] runs a case on the
 //! resolution ladder its file declares ([`format::Ladder`]) and returns a

@@ -152,8 +152,8 @@ cases! {
 }
 
 /// What a case gets from the runner besides its scenario: progress reporting, the recorder and
-/// the interrupt flag. Cases build their pipelines with [`dry`], which adds the recording and
-/// interrupt stages.
+/// the interrupt flag. Cases build their pipelines with [`dry()`] or [`build`], which add the
+/// recording and interrupt stages.
 pub struct CaseContext<'a> {
     /// Receives the fraction done (0..1).
     pub progress: &'a mut dyn FnMut(f64),
@@ -252,7 +252,7 @@ pub fn dry(
 }
 
 /// Builds one sub-run's pipeline from the case's physics `stages`, adding the recording stage
-/// (when recording) and the Ctrl-C watch. Cases with other physics call this instead of [`dry`].
+/// (when recording) and the Ctrl-C watch. Cases with other physics call this instead of [`dry()`].
 pub fn build(
     sc: &Scenario,
     state: &mut State,

@@ -1,6 +1,6 @@
 //! The dry cases: particles and walls with the linear spring-dashpot contact and nothing else
 //! (`restitution-dry`, `collision-pair`, `gravity-packing`, `rough-wall-slide`), each built
-//! with [`crate::cases::dry`].
+//! with [`crate::cases::dry()`].
 
 pub mod collision_pair;
 pub mod gravity_packing;
