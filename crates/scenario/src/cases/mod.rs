@@ -10,7 +10,7 @@
 use crate::error::ScenarioError;
 use crate::format::Scenario;
 pub use crate::format::{Check, TopLevel};
-use crate::report::{log_grid, CaseOutcome, CurveStyle, Figure};
+use crate::report::CaseOutcome;
 use hfdem_core::{
     Access, Phase, Pipeline, PipelineError, Stage, StageError, StageList, State, TimeStepControl,
 };
@@ -296,53 +296,4 @@ pub fn new_state(sc: &Scenario) -> State {
 /// Unit vector perpendicular to `v`, rotated +90 degrees.
 pub fn perp(v: hfdem_core::DVec2) -> hfdem_core::DVec2 {
     hfdem_core::DVec2::new(-v.y, v.x)
-}
-
-/// The critical Stokes number of the simple fit `e/e_dry = 1 - St_c/St` drawn on the e(St)
-/// figures: the experiments' value (Joseph et al. 2001; Gondret et al. 2002).
-pub const SIMPLE_FIT_CRITICAL_STOKES: f64 = 10.0;
-
-/// The e(St) figure of the immersed cases: `e/e_dry` against St on a logarithmic axis, each
-/// viscosity's measured points (`(mu, [(St, e/e_dry)])`), and as lines over the swept range the
-/// references: Legendre et al. (2006) `exp(-35/St)`, the simple fit `1 - St_c/St` with
-/// `St_c = 10` (0 below it: no rebound), and the film model's rigid-sphere theory `theory`.
-pub(crate) fn e_st_figure(
-    name: &str,
-    title: String,
-    x_name: &str,
-    measured: &[(f64, Vec<(f64, f64)>)],
-    theory_label: String,
-    theory: impl Fn(f64) -> f64,
-) -> Figure {
-    let mut fig = Figure::new(name, title, (x_name, "-"), ("e/e_dry", "-")).log_x();
-    let (lo, hi) = measured
-        .iter()
-        .flat_map(|m| m.1.iter().map(|p| p.0))
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |a, st| {
-            (a.0.min(st), a.1.max(st))
-        });
-    // the references first, so that the measured points are drawn on top of them
-    if lo > 0.0 && hi.is_finite() {
-        let grid = log_grid(lo, hi, 241);
-        let on = |f: &dyn Fn(f64) -> f64| grid.iter().map(|&st| (st, f(st))).collect::<Vec<_>>();
-        let st_c = SIMPLE_FIT_CRITICAL_STOKES;
-        fig = fig
-            .curve(theory_label, CurveStyle::Line, on(&theory))
-            .curve(
-                "Legendre et al. 2006: exp(-35/St)",
-                CurveStyle::Line,
-                on(&|st| (-35.0 / st).exp()),
-            )
-            .curve(
-                format!("simple fit: 1 - St_c/St, St_c = {st_c}"),
-                CurveStyle::Dashed,
-                on(&|st| (1.0 - st_c / st).max(0.0)),
-            );
-    }
-    for (mu, pts) in measured {
-        if !pts.is_empty() {
-            fig = fig.curve(format!("mu = {mu} Pa s"), CurveStyle::Points, pts.clone());
-        }
-    }
-    fig
 }

@@ -48,20 +48,29 @@ impl Case for CollisionPair {
         super::unused_note(block)
     }
     fn validate(&self, _sc: &Scenario, c: &mut Check) {
-        let s = self;
-        c.positive("setup.radii_m.0", s.radii_m.0, " m");
-        c.positive("setup.radii_m.1", s.radii_m.1, " m");
-        c.positive("setup.approach_speed_m_s", s.approach_speed_m_s, " m/s");
+        c.positive("setup.radii_m.0", self.radii_m.0, " m");
+        c.positive("setup.radii_m.1", self.radii_m.1, " m");
+        c.positive("setup.approach_speed_m_s", self.approach_speed_m_s, " m/s");
         c.range(
             "setup.impact_angle_deg",
-            s.impact_angle_deg,
-            (0.0..90.0).contains(&s.impact_angle_deg),
+            self.impact_angle_deg,
+            (0.0..90.0).contains(&self.impact_angle_deg),
             "[0, 90) degrees",
         );
-        c.range("setup.spins_rad_s.0", s.spins_rad_s.0, true, "finite rad/s");
-        c.range("setup.spins_rad_s.1", s.spins_rad_s.1, true, "finite rad/s");
-        c.positive("setup.momentum_tolerance", s.momentum_tolerance, "");
-        c.positive("setup.energy_tolerance", s.energy_tolerance, "");
+        c.range(
+            "setup.spins_rad_s.0",
+            self.spins_rad_s.0,
+            true,
+            "finite rad/s",
+        );
+        c.range(
+            "setup.spins_rad_s.1",
+            self.spins_rad_s.1,
+            true,
+            "finite rad/s",
+        );
+        c.positive("setup.momentum_tolerance", self.momentum_tolerance, "");
+        c.positive("setup.energy_tolerance", self.energy_tolerance, "");
     }
     fn run(&self, sc: &Scenario, ctx: &mut CaseContext) -> Result<CaseOutcome, ScenarioError> {
         run(sc, self, ctx)

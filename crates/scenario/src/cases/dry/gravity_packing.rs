@@ -65,31 +65,30 @@ impl Case for GravityPacking {
         super::unused_note(block)
     }
     fn validate(&self, sc: &Scenario, c: &mut Check) {
-        let s = self;
-        c.range("setup.count", s.count as f64, s.count >= 1, ">= 1");
-        c.positive("setup.min_radius_m", s.min_radius_m, " m");
+        c.range("setup.count", self.count as f64, self.count >= 1, ">= 1");
+        c.positive("setup.min_radius_m", self.min_radius_m, " m");
         c.range(
             "setup.max_radius_m",
-            s.max_radius_m,
-            s.max_radius_m >= s.min_radius_m,
+            self.max_radius_m,
+            self.max_radius_m >= self.min_radius_m,
             ">= setup.min_radius_m",
         );
         c.range(
             "setup.box_width_diameters",
-            s.box_width_diameters,
-            s.box_width_diameters > 2.0,
+            self.box_width_diameters,
+            self.box_width_diameters > 2.0,
             "> 2",
         );
-        c.positive("setup.settle_time_s", s.settle_time_s, " s");
-        c.positive("setup.rest_energy_ratio", s.rest_energy_ratio, "");
-        let (a, b) = s.packing_fraction_range;
+        c.positive("setup.settle_time_s", self.settle_time_s, " s");
+        c.positive("setup.rest_energy_ratio", self.rest_energy_ratio, "");
+        let (a, b) = self.packing_fraction_range;
         c.range(
             "setup.packing_fraction_range",
             a,
             a > 0.0 && b >= a && b <= 1.0,
             "0 < low <= high <= 1",
         );
-        let (a, b) = s.coordination_range;
+        let (a, b) = self.coordination_range;
         c.range(
             "setup.coordination_range",
             a,

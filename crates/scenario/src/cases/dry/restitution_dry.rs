@@ -52,7 +52,6 @@ impl Case for RestitutionDry {
         super::unused_note(block)
     }
     fn validate(&self, sc: &Scenario, c: &mut Check) {
-        let s = self;
         if sc.contact.damping_ratio != ContactSettings::default().damping_ratio {
             c.unused(
                 "contact.damping_ratio",
@@ -62,19 +61,19 @@ impl Case for RestitutionDry {
                 ),
             );
         }
-        if s.damping_ratios.is_empty() {
+        if self.damping_ratios.is_empty() {
             c.error(
                 "setup.damping_ratios".into(),
                 "[]".into(),
                 "at least one value in [0, 1)".into(),
             );
         }
-        for (k, &b) in s.damping_ratios.iter().enumerate() {
+        for (k, &b) in self.damping_ratios.iter().enumerate() {
             c.unit_interval(&format!("setup.damping_ratios[{k}]"), b);
         }
-        c.positive("setup.radius_m", s.radius_m, " m");
-        c.positive("setup.drop_height_m", s.drop_height_m, " m");
-        c.positive("setup.tolerance", s.tolerance, "");
+        c.positive("setup.radius_m", self.radius_m, " m");
+        c.positive("setup.drop_height_m", self.drop_height_m, " m");
+        c.positive("setup.tolerance", self.tolerance, "");
         c.range(
             "gravity_m_s2",
             sc.gravity_m_s2.length(),

@@ -56,23 +56,22 @@ impl Case for RoughWallSlide {
         super::unused_note(block)
     }
     fn validate(&self, sc: &Scenario, c: &mut Check) {
-        let s = self;
         c.range(
             "setup.incline_deg",
-            s.incline_deg,
-            s.incline_deg > 0.0 && s.incline_deg < 90.0,
+            self.incline_deg,
+            self.incline_deg > 0.0 && self.incline_deg < 90.0,
             "(0, 90) degrees",
         );
-        c.positive("setup.radius_m", s.radius_m, " m");
+        c.positive("setup.radius_m", self.radius_m, " m");
         c.range(
             "setup.initial_speed_m_s",
-            s.initial_speed_m_s,
-            s.initial_speed_m_s >= 0.0,
+            self.initial_speed_m_s,
+            self.initial_speed_m_s >= 0.0,
             ">= 0 m/s",
         );
-        c.positive("setup.segment_length_m", s.segment_length_m, " m");
-        c.positive("setup.duration_s", s.duration_s, " s");
-        c.positive("setup.tolerance", s.tolerance, "");
+        c.positive("setup.segment_length_m", self.segment_length_m, " m");
+        c.positive("setup.duration_s", self.duration_s, " s");
+        c.positive("setup.tolerance", self.tolerance, "");
         c.range(
             "gravity_m_s2",
             sc.gravity_m_s2.length(),
@@ -80,8 +79,8 @@ impl Case for RoughWallSlide {
             "non-zero (the particle runs down under gravity)",
         );
         // Rolling without slip needs mu >= tan(t) k / (1 + k), k = I / (m r^2).
-        let k = s.shape.inertia_kg_m2(1.0, 1.0);
-        let need = s.incline_deg.to_radians().tan() * k / (1.0 + k);
+        let k = self.shape.inertia_kg_m2(1.0, 1.0);
+        let need = self.incline_deg.to_radians().tan() * k / (1.0 + k);
         c.range(
             "material.friction",
             sc.material.friction,

@@ -72,17 +72,16 @@ impl Case for DarcyPermeability {
         }
     }
     fn validate(&self, _sc: &Scenario, c: &mut Check) {
-        let s = self;
-        lab_checks(c, "setup", &s.rock, &s.specimen);
-        fluid_param_checks(c, "setup.fluid", &s.fluid);
-        if s.apertures_m.is_empty() {
+        lab_checks(c, "setup", &self.rock, &self.specimen);
+        fluid_param_checks(c, "setup.fluid", &self.fluid);
+        if self.apertures_m.is_empty() {
             c.error(
                 "setup.apertures_m".into(),
                 "[]".into(),
                 "at least one aperture > 0 m".into(),
             );
         }
-        for (k, &w) in s.apertures_m.iter().enumerate() {
+        for (k, &w) in self.apertures_m.iter().enumerate() {
             c.range(
                 &format!("setup.apertures_m[{k}]"),
                 w,
@@ -92,19 +91,24 @@ impl Case for DarcyPermeability {
         }
         c.positive(
             "setup.pressure_difference_pa",
-            s.pressure_difference_pa,
+            self.pressure_difference_pa,
             " Pa",
         );
         c.range(
             "setup.hex.columns",
-            s.hex.columns as f64,
-            s.hex.columns >= 8,
+            self.hex.columns as f64,
+            self.hex.columns >= 8,
             ">= 8",
         );
-        c.range("setup.hex.rows", s.hex.rows as f64, s.hex.rows >= 4, ">= 4");
-        c.positive("setup.hex.radius_m", s.hex.radius_m, " m");
-        c.positive("setup.hex_tolerance", s.hex_tolerance, "");
-        c.positive("setup.mass_tolerance", s.mass_tolerance, "");
+        c.range(
+            "setup.hex.rows",
+            self.hex.rows as f64,
+            self.hex.rows >= 4,
+            ">= 4",
+        );
+        c.positive("setup.hex.radius_m", self.hex.radius_m, " m");
+        c.positive("setup.hex_tolerance", self.hex_tolerance, "");
+        c.positive("setup.mass_tolerance", self.mass_tolerance, "");
     }
     fn run(&self, sc: &Scenario, ctx: &mut CaseContext) -> Result<CaseOutcome, ScenarioError> {
         run(sc, self, ctx)

@@ -79,8 +79,7 @@ impl Case for Hydrofrac {
         super::unused_note(block, "setup")
     }
     fn validate(&self, _sc: &Scenario, c: &mut Check) {
-        let s = self;
-        hydrofrac_checks(c, "setup", s);
+        hydrofrac_checks(c, "setup", self);
     }
     fn run(&self, sc: &Scenario, ctx: &mut CaseContext) -> Result<CaseOutcome, ScenarioError> {
         run(sc, self, ctx)

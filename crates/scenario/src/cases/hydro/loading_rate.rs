@@ -9,10 +9,11 @@
 
 use super::hydrofrac::breakdown_references;
 use super::hydrofrac::hydrofrac_checks;
+use super::hydrofrac::Hydrofrac;
 use super::sweeps::{outcome, prepare, run_points};
 use crate::cases::{Case, CaseContext};
 use crate::error::ScenarioError;
-use crate::format::{Check, Hydrofrac, Scenario, TopLevel};
+use crate::format::{Check, Scenario, TopLevel};
 use crate::report::{CaseOutcome, CurveStyle, Figure, Metric};
 use hfdem_hydro::BoreholeLoading;
 use serde::{Deserialize, Serialize};
@@ -42,29 +43,28 @@ impl Case for HydrofracLoadingRate {
         super::unused_note(block, "setup.base")
     }
     fn validate(&self, sc: &Scenario, c: &mut Check) {
-        let s = self;
-        super::sweeps::unrecorded_points(sc, &s.base, Self::KIND, c);
-        hydrofrac_checks(c, "setup.base", &s.base);
-        if s.strain_rates_1_s.is_empty() {
+        super::sweeps::unrecorded_points(sc, &self.base, Self::KIND, c);
+        hydrofrac_checks(c, "setup.base", &self.base);
+        if self.strain_rates_1_s.is_empty() {
             c.error(
                 "setup.strain_rates_1_s".into(),
                 "[]".into(),
                 "at least one rate > 0 1/s".into(),
             );
         }
-        for (k, &r) in s.strain_rates_1_s.iter().enumerate() {
+        for (k, &r) in self.strain_rates_1_s.iter().enumerate() {
             c.positive(&format!("setup.strain_rates_1_s[{k}]"), r, " 1/s");
         }
         c.range(
             "setup.ramp_start_pa",
-            s.ramp_start_pa,
-            s.ramp_start_pa >= 0.0,
+            self.ramp_start_pa,
+            self.ramp_start_pa >= 0.0,
             ">= 0 Pa",
         );
-        c.positive("setup.young_modulus_pa", s.young_modulus_pa, " Pa");
+        c.positive("setup.young_modulus_pa", self.young_modulus_pa, " Pa");
         c.positive(
             "setup.fracture_toughness_pa_m05",
-            s.fracture_toughness_pa_m05,
+            self.fracture_toughness_pa_m05,
             " Pa m^0.5",
         );
     }

@@ -10,15 +10,17 @@ pub mod loading_rate;
 pub mod sweeps;
 pub mod viscosity;
 
-use super::lab::LabSpecimens;
-use super::lab::{bonded_stages, genesis_for, servo_speed_cap, specimen, specimen_path};
+use super::lab::{
+    bonded_stages, genesis_for, servo_speed_cap, specimen, specimen_path, LabSpecimens, Rock,
+};
 use super::{build, pipeline_error, CaseContext};
 use crate::error::ScenarioError;
-use crate::format::{Check, Hydrofrac, Rock, Scenario, TopLevel};
+use crate::format::{Check, Scenario, TopLevel};
 use crate::report::{Colour, MapFigure, MapSegment};
 use hfdem_core::{fingerprint, Crack, CrackKind, DVec2, Pipeline, State};
 use hfdem_hydro::{Borehole, Boundaries, DomainView, HydroParams, HydroReadout, PoreNetwork};
 use hfdem_specimen::{load_or_generate, read_frame, AxisControl, FrameWalls, LoadFrame};
+use hydrofrac::Hydrofrac;
 use serde::{Deserialize, Serialize};
 
 /// Where the tensile strength `T` of the breakdown references comes from.

@@ -7,11 +7,13 @@
 //! strength of Kipp, Grady & Chen (1980), `sigma_f = [9 pi E K_Ic^2 eps_dot / (16 N^2 c)]^(1/3)`,
 //! `c = sqrt(E / rho)`, `N = 1.12` (N is not yet checked against the paper, `docs/physics.md#hydraulic-cases`; it enters as N^(-2/3) only).
 
+use super::hydrofrac::Hydrofrac;
 use super::hydrofrac::{analyse, FractureFigures};
+use super::TensionSource;
 use super::{inject, tensile_strength};
 use crate::cases::CaseContext;
 use crate::error::ScenarioError;
-use crate::format::{Check, Hydrofrac, Scenario, TensionSource, TopLevel};
+use crate::format::{Check, Scenario, TopLevel};
 use crate::report::CaseOutcome;
 use rayon::prelude::*;
 use std::hash::Hasher;

@@ -3,10 +3,11 @@
 
 use super::hydrofrac::breakdown_references;
 use super::hydrofrac::hydrofrac_checks;
+use super::hydrofrac::Hydrofrac;
 use super::sweeps::{outcome, prepare, run_points};
 use crate::cases::{Case, CaseContext};
 use crate::error::ScenarioError;
-use crate::format::{Check, Hydrofrac, Scenario, TopLevel};
+use crate::format::{Check, Scenario, TopLevel};
 use crate::report::{CaseOutcome, CurveStyle, Figure, Metric, OutputFile};
 use serde::{Deserialize, Serialize};
 
@@ -29,17 +30,20 @@ impl Case for HydrofracViscosity {
         super::unused_note(block, "setup.base")
     }
     fn validate(&self, sc: &Scenario, c: &mut Check) {
-        let s = self;
-        super::sweeps::unrecorded_points(sc, &s.base, Self::KIND, c);
-        hydrofrac_checks(c, "setup.base", &s.base);
-        if s.viscosities_pa_s.is_empty() || s.apertures_m.is_empty() {
+        super::sweeps::unrecorded_points(sc, &self.base, Self::KIND, c);
+        hydrofrac_checks(c, "setup.base", &self.base);
+        if self.viscosities_pa_s.is_empty() || self.apertures_m.is_empty() {
             c.error(
                 "setup.viscosities_pa_s".into(),
-                format!("{} x {}", s.viscosities_pa_s.len(), s.apertures_m.len()),
+                format!(
+                    "{} x {}",
+                    self.viscosities_pa_s.len(),
+                    self.apertures_m.len()
+                ),
                 "at least one viscosity and one aperture".into(),
             );
         }
-        for (k, &m) in s.viscosities_pa_s.iter().enumerate() {
+        for (k, &m) in self.viscosities_pa_s.iter().enumerate() {
             c.range(
                 &format!("setup.viscosities_pa_s[{k}]"),
                 m,
@@ -47,7 +51,7 @@ impl Case for HydrofracViscosity {
                 "1e-12 ..= 1e4 Pa s",
             );
         }
-        for (k, &w) in s.apertures_m.iter().enumerate() {
+        for (k, &w) in self.apertures_m.iter().enumerate() {
             c.range(
                 &format!("setup.apertures_m[{k}]"),
                 w,

@@ -39,17 +39,16 @@ impl Case for Biaxial {
         super::unused_note(block, "setup")
     }
     fn validate(&self, _sc: &Scenario, c: &mut Check) {
-        let s = self;
-        lab_checks(c, "setup", &s.rock, &s.specimen);
-        c.positive("setup.strain_rate_1_s", s.strain_rate_1_s, " 1/s");
-        if s.confinements_pa.len() < 2 {
+        lab_checks(c, "setup", &self.rock, &self.specimen);
+        c.positive("setup.strain_rate_1_s", self.strain_rate_1_s, " 1/s");
+        if self.confinements_pa.len() < 2 {
             c.error(
                 "setup.confinements_pa".into(),
-                format!("{} values", s.confinements_pa.len()),
+                format!("{} values", self.confinements_pa.len()),
                 "at least two confinements (the Mohr-Coulomb fit needs them)".into(),
             );
         }
-        for (k, &p) in s.confinements_pa.iter().enumerate() {
+        for (k, &p) in self.confinements_pa.iter().enumerate() {
             c.positive(&format!("setup.confinements_pa[{k}]"), p, " Pa");
         }
     }

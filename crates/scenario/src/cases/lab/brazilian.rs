@@ -56,18 +56,17 @@ impl Case for Brazilian {
         super::unused_note(block, "setup")
     }
     fn validate(&self, _sc: &Scenario, c: &mut Check) {
-        let s = self;
-        lab_checks(c, "setup", &s.rock, &s.specimen);
-        c.positive("setup.strain_rate_1_s", s.strain_rate_1_s, " 1/s");
-        let rmax = s.specimen.genesis.radii.max_radius_m();
-        if s.diameters_m.is_empty() {
+        lab_checks(c, "setup", &self.rock, &self.specimen);
+        c.positive("setup.strain_rate_1_s", self.strain_rate_1_s, " 1/s");
+        let rmax = self.specimen.genesis.radii.max_radius_m();
+        if self.diameters_m.is_empty() {
             c.error(
                 "setup.diameters_m".into(),
                 "[]".into(),
                 "at least one diameter".into(),
             );
         }
-        for (k, &d) in s.diameters_m.iter().enumerate() {
+        for (k, &d) in self.diameters_m.iter().enumerate() {
             c.range(
                 &format!("setup.diameters_m[{k}]"),
                 d,
@@ -75,14 +74,14 @@ impl Case for Brazilian {
                 &format!("> 8 R_max = {:.4e} m", 8.0 * rmax),
             );
         }
-        if s.diameters_m.len() > 1 && !s.specimen.file.contains("{d}") {
+        if self.diameters_m.len() > 1 && !self.specimen.file.contains("{d}") {
             c.error(
                 "setup.specimen.file".into(),
-                format!("{:?}", s.specimen.file),
+                format!("{:?}", self.specimen.file),
                 "a path with {d} when there are several diameters".into(),
             );
         }
-        if let Some(e) = s.young_modulus_pa {
+        if let Some(e) = self.young_modulus_pa {
             c.positive("setup.young_modulus_pa", e, " Pa");
         }
     }

@@ -48,12 +48,11 @@ impl Case for DirectTension {
         super::unused_note(block, "setup")
     }
     fn validate(&self, _sc: &Scenario, c: &mut Check) {
-        let s = self;
-        lab_checks(c, "setup", &s.rock, &s.specimen);
-        c.positive("setup.strain_rate_1_s", s.strain_rate_1_s, " 1/s");
-        c.positive("setup.grip_depth_radii", s.grip_depth_radii, "");
-        c.positive("setup.reference_ratio", s.reference_ratio, "");
-        c.positive("setup.tolerance", s.tolerance, "");
+        lab_checks(c, "setup", &self.rock, &self.specimen);
+        c.positive("setup.strain_rate_1_s", self.strain_rate_1_s, " 1/s");
+        c.positive("setup.grip_depth_radii", self.grip_depth_radii, "");
+        c.positive("setup.reference_ratio", self.reference_ratio, "");
+        c.positive("setup.tolerance", self.tolerance, "");
     }
     fn run(&self, sc: &Scenario, ctx: &mut CaseContext) -> Result<CaseOutcome, ScenarioError> {
         run(sc, self, ctx)

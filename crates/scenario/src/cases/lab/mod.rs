@@ -714,7 +714,7 @@ pub fn outcome_from(tests: &[&TestResult]) -> crate::report::CaseOutcome {
 /// The specimens' resolution, `W / (2 R_mean)` (disks across the width): the 2D parallel-bond
 /// macro properties depend on it (PFC practice: some tens across a lab specimen), so the lab
 /// cases report it next to them.
-pub fn resolution_metric(specimen: &crate::format::LabSpecimens) -> crate::report::Metric {
+pub fn resolution_metric(specimen: &LabSpecimens) -> crate::report::Metric {
     let g = &specimen.genesis;
     crate::report::Metric::info(
         "disks across the width W / (2 R_mean)",

@@ -66,11 +66,10 @@ impl Case for Ucs {
         super::unused_note(block, "setup")
     }
     fn validate(&self, _sc: &Scenario, c: &mut Check) {
-        let s = self;
-        lab_checks(c, "setup", &s.rock, &s.specimen);
-        c.positive("setup.strain_rate_1_s", s.strain_rate_1_s, " 1/s");
-        c.positive("setup.grip_depth_radii", s.grip_depth_radii, "");
-        let (a, b) = s.ucs_over_tension_range;
+        lab_checks(c, "setup", &self.rock, &self.specimen);
+        c.positive("setup.strain_rate_1_s", self.strain_rate_1_s, " 1/s");
+        c.positive("setup.grip_depth_radii", self.grip_depth_radii, "");
+        let (a, b) = self.ucs_over_tension_range;
         c.range(
             "setup.ucs_over_tension_range",
             a,
@@ -79,14 +78,14 @@ impl Case for Ucs {
         );
         c.range(
             "setup.rate_check_fraction",
-            s.rate_check_fraction,
-            s.rate_check_fraction >= 0.0 && s.rate_check_fraction < 1.0,
+            self.rate_check_fraction,
+            self.rate_check_fraction >= 0.0 && self.rate_check_fraction < 1.0,
             "[0, 1) (0: no check)",
         );
         c.range(
             "setup.rate_check_tolerance",
-            s.rate_check_tolerance,
-            s.rate_check_tolerance > 0.0 && s.rate_check_tolerance < 1.0,
+            self.rate_check_tolerance,
+            self.rate_check_tolerance > 0.0 && self.rate_check_tolerance < 1.0,
             "(0, 1)",
         );
     }

@@ -34,8 +34,8 @@
 //! the binary points of every viscosity against St on a logarithmic axis with the particle-wall
 //! theory, Legendre et al. (2006) and the simple fit `1 - 10/St`, as in `restitution-wet`.
 
-use super::{default_fluid_density, default_true, fluid_checks};
-use crate::cases::{build, e_st_figure, new_state, pipeline_error, Case, CaseContext};
+use super::{default_fluid_density, default_true, e_st_figure, fluid_checks};
+use crate::cases::{build, new_state, pipeline_error, Case, CaseContext};
 use crate::error::ScenarioError;
 use crate::format::{Check, Scenario, TopLevel};
 use crate::report::{CaseOutcome, Metric, Series};
@@ -107,53 +107,52 @@ impl Case for TwoSphereCollision {
         super::unused_note(block)
     }
     fn validate(&self, _sc: &Scenario, c: &mut Check) {
-        let s = self;
-        c.positive("setup.radii_m.0", s.radii_m.0, " m");
-        c.positive("setup.radii_m.1", s.radii_m.1, " m");
-        if s.viscosities_pa_s.is_empty() {
+        c.positive("setup.radii_m.0", self.radii_m.0, " m");
+        c.positive("setup.radii_m.1", self.radii_m.1, " m");
+        if self.viscosities_pa_s.is_empty() {
             c.error(
                 "setup.viscosities_pa_s".into(),
                 "[]".into(),
                 "at least one value > 0 Pa s".into(),
             );
         }
-        for (k, &mu) in s.viscosities_pa_s.iter().enumerate() {
+        for (k, &mu) in self.viscosities_pa_s.iter().enumerate() {
             c.positive(&format!("setup.viscosities_pa_s[{k}]"), mu, " Pa s");
         }
-        if s.stokes_numbers.is_empty() {
+        if self.stokes_numbers.is_empty() {
             c.error(
                 "setup.stokes_numbers".into(),
                 "[]".into(),
                 "at least one value > 0".into(),
             );
         }
-        for (k, &st) in s.stokes_numbers.iter().enumerate() {
+        for (k, &st) in self.stokes_numbers.iter().enumerate() {
             c.positive(&format!("setup.stokes_numbers[{k}]"), st, "");
         }
-        for (k, &st) in s.compare_at_stokes.iter().enumerate() {
+        for (k, &st) in self.compare_at_stokes.iter().enumerate() {
             c.positive(&format!("setup.compare_at_stokes[{k}]"), st, "");
         }
         c.positive(
             "setup.max_relative_speed_m_s",
-            s.max_relative_speed_m_s,
+            self.max_relative_speed_m_s,
             " m/s",
         );
-        c.positive("setup.shell_thickness_m", s.shell_thickness_m, " m");
+        c.positive("setup.shell_thickness_m", self.shell_thickness_m, " m");
         c.range(
             "setup.min_gap_m",
-            s.min_gap_m,
-            s.min_gap_m > 0.0 && s.min_gap_m < s.shell_thickness_m,
+            self.min_gap_m,
+            self.min_gap_m > 0.0 && self.min_gap_m < self.shell_thickness_m,
             "(0, setup.shell_thickness_m) m",
         );
         c.range(
             "setup.critical_stokes_iterations",
-            s.critical_stokes_iterations as f64,
-            s.critical_stokes_iterations <= 40,
+            self.critical_stokes_iterations as f64,
+            self.critical_stokes_iterations <= 40,
             "0 to 40",
         );
-        fluid_checks(c, s.fluid_drag, s.fluid_density_kg_m3, s.shape);
-        c.positive("setup.theory_tolerance", s.theory_tolerance, "");
-        c.positive("setup.collapse_tolerance", s.collapse_tolerance, "");
+        fluid_checks(c, self.fluid_drag, self.fluid_density_kg_m3, self.shape);
+        c.positive("setup.theory_tolerance", self.theory_tolerance, "");
+        c.positive("setup.collapse_tolerance", self.collapse_tolerance, "");
     }
     fn run(&self, sc: &Scenario, ctx: &mut CaseContext) -> Result<CaseOutcome, ScenarioError> {
         run(sc, self, ctx)
