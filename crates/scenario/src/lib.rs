@@ -5,9 +5,15 @@
 //! path, builds the state and the stage pipeline the case needs, runs it, and reports metrics
 //! against their references ([`report::Metric`]) in a [`report::RunSummary`].
 //!
-//! The cases of the study live in [`cases`], one module per case; each reads its own parameters from
-//! the `setup` variant of the [`format::Scenario`]. The file format is documented field by field in
-//! `docs/scenario-format.md`.
+//! The cases of the study live in [`cases`], one module per case, grouped by family
+//! (`cases::dry`, `cases::wet`, `cases::lab`, `cases::hydro`). Each module holds the case's
+//! parameter struct (the `setup` block of a [`format::Scenario`]), which implements
+//! [`cases::Case`]: its name, the top-level settings it uses ([`format::TopLevel`]), its
+//! validation and its run. One line per case in the `cases!` table of [`cases`] registers it and
+//! generates [`Setup`] and its dispatch, so adding a case is one module plus one line.
+//! Validation rejects any top-level setting the case does not use but the scenario sets
+//! ([`ScenarioError::Unused`]): no setting is silently ignored. The file format is documented
+//! field by field in `docs/scenario-format.md`.
 //!
 //! Cases may also report time series ([`report::Series`]); [`converge`] runs a case on the
 //! resolution ladder its file declares ([`format::Ladder`]) and returns a
@@ -24,7 +30,7 @@ pub mod overrides;
 pub mod report;
 
 pub use error::{Origin, ScenarioError};
-pub use format::{Ladder, Scenario, Setup};
+pub use format::{FieldError, Ladder, Scenario, Setup, TopLevel};
 pub use report::{
     CaseOutcome, ConvergenceReport, CurveStyle, Figure, FigureCurve, LevelRun, Metric, Order,
     RunSummary, Series,
@@ -66,14 +72,18 @@ pub fn validate(
     overrides: &[String],
 ) -> Result<(), ScenarioError> {
     if let Some(e) = sc.validate().into_iter().next() {
-        let target = normalize_path(&e.path);
+        let target = normalize_path(e.path());
+        // the last `--set` of that field, of a field inside it (`contact.skin_m` for the block
+        // `contact`), or of a block holding it
         let from_set = overrides.iter().rev().find(|a| {
             let k = normalize_path(a.split('=').next().unwrap_or(""));
-            target == k || target.starts_with(&format!("{k}."))
+            target == k
+                || target.starts_with(&format!("{k}."))
+                || k.starts_with(&format!("{target}."))
         });
         let origin = if let Some(a) = from_set {
             Origin::Override(a.clone())
-        } else if let Some((line, col)) = error::locate(source, &e.path) {
+        } else if let Some((line, col)) = error::locate(source, e.path()) {
             Origin::File {
                 path: path.into(),
                 line,
@@ -82,11 +92,18 @@ pub fn validate(
         } else {
             Origin::FileDefault(path.into())
         };
-        return Err(ScenarioError::Range {
-            origin,
-            path: e.path,
-            value: e.value,
-            valid: e.valid,
+        return Err(match e {
+            FieldError::Range { path, value, valid } => ScenarioError::Range {
+                origin,
+                path,
+                value,
+                valid,
+            },
+            FieldError::Unused { path, message } => ScenarioError::Unused {
+                origin,
+                path,
+                message,
+            },
         });
     }
     Ok(())

@@ -1,28 +1,159 @@
-//! The study cases, one module each, and the set-up they share.
+//! The study cases, one module each, grouped by family (`dry`, `wet`, `lab`, `hydro`; the
+//! `thermal` and `proppant` cases will go to folders of their own), the one table that
+//! registers them ([`Setup`]) and the set-up they share (pipeline builders, time control).
+//!
+//! A case is a parameter struct (its `setup` block) that implements [`Case`]: its kebab name,
+//! the top-level settings it uses, its validation and its run. Adding a case is one module and
+//! one line of the `cases!` table below; the table generates the [`Setup`] enum (the `setup:
+//! Variant((...))` of the files), its validation and its run dispatch.
 
 use crate::error::ScenarioError;
-use crate::format::{Scenario, Setup};
-use crate::report::{log_grid, CaseOutcome, CurveStyle, Figure};
+use crate::format::Scenario;
+pub use crate::format::{Check, TopLevel};
+use crate::report::CaseOutcome;
 use hfdem_core::{
     Access, Phase, Pipeline, PipelineError, Stage, StageError, StageList, State, TimeStepControl,
 };
 use hfdem_particles::{Gravity, Leapfrog, LinearContact, LinearContactParams};
 use hfdem_record::{RecordStage, SharedRecorder};
+use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
-pub mod collision_pair;
-pub mod gravity_packing;
+pub mod dry;
 pub mod hydro;
 pub mod lab;
-pub mod restitution_dry;
-pub mod restitution_wet;
-pub mod rough_wall_slide;
-pub mod two_sphere_collision;
+pub mod wet;
+
+/// One study case: the parameter struct of its `setup` block, with what the runner needs to
+/// know of it. Implemented once per case module and registered by one line of the `cases!`
+/// table in this module.
+pub trait Case {
+    /// The case's name in reports and errors (kebab case, as its file name: `ucs`,
+    /// `restitution-dry`).
+    const KIND: &'static str;
+    /// The top-level settings of the [`Scenario`] the case uses. A scenario that sets any other
+    /// (gives it a value other than its default) is rejected with a message naming the setting,
+    /// the case and [`Case::instead`].
+    const USES: &'static [TopLevel];
+    /// Why the case does not use `block` (one it does not list in [`Case::USES`]) and what to
+    /// set instead, e.g. `(its contacts follow setup.rock); remove it or set setup.rock.*`.
+    fn instead(block: TopLevel) -> String;
+    /// Adds every field of the case's block that is out of range (or a setting it refuses) to
+    /// `c`, with the dotted path a user would write in `--set` (`setup.x`, `setup.pair.0`,
+    /// `setup.list[k]`). `sc` is the whole scenario (gravity, material, ...).
+    fn validate(&self, sc: &Scenario, c: &mut Check);
+    /// Runs the case on a validated scenario `sc` (whose `setup` is `self`).
+    fn run(&self, sc: &Scenario, ctx: &mut CaseContext) -> Result<CaseOutcome, ScenarioError>;
+}
+
+/// Refuses every top-level setting that `C` does not use but `sc` sets.
+fn check_unused<C: Case>(sc: &Scenario, c: &mut Check) {
+    for block in TopLevel::ALL {
+        if !C::USES.contains(&block) && block.is_set(sc) {
+            c.unused(
+                block.path(),
+                format!(
+                    "{}: the {} case does not use the top-level {} {}",
+                    block.path(),
+                    C::KIND,
+                    block.label(),
+                    C::instead(block)
+                ),
+            );
+        }
+    }
+}
+
+/// The table of cases: `Variant => Type`, one line each (with its doc comment). `Variant` is
+/// the name written in the files (`setup: Variant((...))`), `Type` the parameter struct, which
+/// implements [`Case`]. Generates [`Setup`] and its dispatch.
+macro_rules! cases {
+    ($($(#[$doc:meta])* $variant:ident => $ty:ty,)*) => {
+        /// The study cases and their parameters: the `setup` block of a scenario.
+        #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+        pub enum Setup {
+            $($(#[$doc])* $variant($ty),)*
+        }
+
+        impl Setup {
+            /// The variant name, as written in the file (`Ucs`).
+            pub fn kind(&self) -> &'static str {
+                match self {
+                    $(Setup::$variant(_) => stringify!($variant),)*
+                }
+            }
+
+            /// The case's name in reports ([`Case::KIND`]: `ucs`).
+            pub fn case_name(&self) -> &'static str {
+                match self {
+                    $(Setup::$variant(_) => <$ty as Case>::KIND,)*
+                }
+            }
+
+            /// The top-level settings the case uses ([`Case::USES`]).
+            pub fn uses(&self) -> &'static [TopLevel] {
+                match self {
+                    $(Setup::$variant(_) => <$ty as Case>::USES,)*
+                }
+            }
+
+            /// The case's checks: the top-level settings it does not use but `sc` sets, then
+            /// its own fields.
+            pub(crate) fn validate(&self, sc: &Scenario, c: &mut Check) {
+                match self {
+                    $(Setup::$variant(s) => {
+                        check_unused::<$ty>(sc, c);
+                        s.validate(sc, c);
+                    })*
+                }
+            }
+
+            /// Runs the case.
+            pub fn run(&self, sc: &Scenario, ctx: &mut CaseContext) -> Result<CaseOutcome, ScenarioError> {
+                match self {
+                    $(Setup::$variant(s) => s.run(sc, ctx),)*
+                }
+            }
+        }
+    };
+}
+
+cases! {
+    /// A particle dropped on a wall; restitution against `exp(-pi b / sqrt(1 - b^2))`.
+    RestitutionDry => dry::restitution_dry::RestitutionDry,
+    /// An oblique frictional collision of two particles; momentum and energy balance.
+    CollisionPair => dry::collision_pair::CollisionPair,
+    /// Particles poured into a box and settled; packing fraction and coordination.
+    GravityPacking => dry::gravity_packing::GravityPacking,
+    /// A particle sliding, then rolling, down an inclined polyline wall.
+    RoughWallSlide => dry::rough_wall_slide::RoughWallSlide,
+    /// A sand sphere dropped on a wall through a viscous fluid; e(St) against the literature.
+    RestitutionWet => wet::restitution_wet::RestitutionWet,
+    /// Two spheres colliding head on in a viscous fluid; e against the binary Stokes number.
+    TwoSphereCollision => wet::two_sphere_collision::TwoSphereCollision,
+    /// A bonded specimen pulled apart by its grips: the direct tensile strength.
+    DirectTension => lab::direct_tension::DirectTension,
+    /// A bonded specimen compressed between platens: UCS, Young's modulus, Poisson's ratio.
+    Ucs => lab::ucs::Ucs,
+    /// Confined compression at several confinements: peak strengths and Mohr-Coulomb fit.
+    Biaxial => lab::biaxial::Biaxial,
+    /// A bonded disk split between platens: Brazilian strength, size effect, toughness.
+    Brazilian => lab::brazilian::Brazilian,
+    /// Steady flow through a bonded specimen: network permeability (Darcy), and the exact check
+    /// on a hexagonal packing.
+    DarcyPermeability => hydro::darcy::DarcyPermeability,
+    /// Fluid injected into a borehole in confined bonded granite: breakdown and the fracture.
+    Hydrofrac => hydro::hydrofrac::Hydrofrac,
+    /// The study's viscosity x aperture sweep of `Hydrofrac`, run in parallel.
+    HydrofracViscosity => hydro::viscosity::HydrofracViscosity,
+    /// Borehole pressure ramps at several strain rates: initiation pressure against rate.
+    HydrofracLoadingRate => hydro::loading_rate::HydrofracLoadingRate,
+}
 
 /// What a case gets from the runner besides its scenario: progress reporting, the recorder and
-/// the interrupt flag. Cases build their pipelines with [`dry`], which adds the recording and
-/// interrupt stages.
+/// the interrupt flag. Cases build their pipelines with [`dry()`] or [`build`], which add the
+/// recording and interrupt stages.
 pub struct CaseContext<'a> {
     /// Receives the fraction done (0..1).
     pub progress: &'a mut dyn FnMut(f64),
@@ -56,22 +187,7 @@ impl<'a> CaseContext<'a> {
 
 /// Runs the case named by the scenario's `setup`.
 pub fn run(sc: &Scenario, ctx: &mut CaseContext) -> Result<CaseOutcome, ScenarioError> {
-    match &sc.setup {
-        Setup::RestitutionDry(s) => restitution_dry::run(sc, s, ctx),
-        Setup::CollisionPair(s) => collision_pair::run(sc, s, ctx),
-        Setup::GravityPacking(s) => gravity_packing::run(sc, s, ctx),
-        Setup::RoughWallSlide(s) => rough_wall_slide::run(sc, s, ctx),
-        Setup::RestitutionWet(s) => restitution_wet::run(sc, s, ctx),
-        Setup::TwoSphereCollision(s) => two_sphere_collision::run(sc, s, ctx),
-        Setup::DirectTension(s) => lab::direct_tension::run(sc, s, ctx),
-        Setup::Ucs(s) => lab::ucs::run(sc, s, ctx),
-        Setup::Biaxial(s) => lab::biaxial::run(sc, s, ctx),
-        Setup::Brazilian(s) => lab::brazilian::run(sc, s, ctx),
-        Setup::DarcyPermeability(s) => hydro::darcy::run(sc, s, ctx),
-        Setup::Hydrofrac(s) => hydro::hydrofrac::run(sc, s, ctx),
-        Setup::HydrofracViscosity(s) => hydro::sweeps::run_viscosity(sc, s, ctx),
-        Setup::HydrofracLoadingRate(s) => hydro::sweeps::run_loading_rate(sc, s, ctx),
-    }
+    sc.setup.run(sc, ctx)
 }
 
 /// Stops the run at the end of a step once the interrupt flag is set. Phase `Monitor`.
@@ -136,7 +252,7 @@ pub fn dry(
 }
 
 /// Builds one sub-run's pipeline from the case's physics `stages`, adding the recording stage
-/// (when recording) and the Ctrl-C watch. Cases with other physics call this instead of [`dry`].
+/// (when recording) and the Ctrl-C watch. Cases with other physics call this instead of [`dry()`].
 pub fn build(
     sc: &Scenario,
     state: &mut State,
@@ -180,53 +296,4 @@ pub fn new_state(sc: &Scenario) -> State {
 /// Unit vector perpendicular to `v`, rotated +90 degrees.
 pub fn perp(v: hfdem_core::DVec2) -> hfdem_core::DVec2 {
     hfdem_core::DVec2::new(-v.y, v.x)
-}
-
-/// The critical Stokes number of the simple fit `e/e_dry = 1 - St_c/St` drawn on the e(St)
-/// figures: the experiments' value (Joseph et al. 2001; Gondret et al. 2002).
-pub const SIMPLE_FIT_CRITICAL_STOKES: f64 = 10.0;
-
-/// The e(St) figure of the immersed cases: `e/e_dry` against St on a logarithmic axis, each
-/// viscosity's measured points (`(mu, [(St, e/e_dry)])`), and as lines over the swept range the
-/// references: Legendre et al. (2006) `exp(-35/St)`, the simple fit `1 - St_c/St` with
-/// `St_c = 10` (0 below it: no rebound), and the film model's rigid-sphere theory `theory`.
-pub(crate) fn e_st_figure(
-    name: &str,
-    title: String,
-    x_name: &str,
-    measured: &[(f64, Vec<(f64, f64)>)],
-    theory_label: String,
-    theory: impl Fn(f64) -> f64,
-) -> Figure {
-    let mut fig = Figure::new(name, title, (x_name, "-"), ("e/e_dry", "-")).log_x();
-    let (lo, hi) = measured
-        .iter()
-        .flat_map(|m| m.1.iter().map(|p| p.0))
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |a, st| {
-            (a.0.min(st), a.1.max(st))
-        });
-    // the references first, so that the measured points are drawn on top of them
-    if lo > 0.0 && hi.is_finite() {
-        let grid = log_grid(lo, hi, 241);
-        let on = |f: &dyn Fn(f64) -> f64| grid.iter().map(|&st| (st, f(st))).collect::<Vec<_>>();
-        let st_c = SIMPLE_FIT_CRITICAL_STOKES;
-        fig = fig
-            .curve(theory_label, CurveStyle::Line, on(&theory))
-            .curve(
-                "Legendre et al. 2006: exp(-35/St)",
-                CurveStyle::Line,
-                on(&|st| (-35.0 / st).exp()),
-            )
-            .curve(
-                format!("simple fit: 1 - St_c/St, St_c = {st_c}"),
-                CurveStyle::Dashed,
-                on(&|st| (1.0 - st_c / st).max(0.0)),
-            );
-    }
-    for (mu, pts) in measured {
-        if !pts.is_empty() {
-            fig = fig.curve(format!("mu = {mu} Pa s"), CurveStyle::Points, pts.clone());
-        }
-    }
-    fig
 }
