@@ -180,7 +180,8 @@ struct Summary<'a> {
     cpus: usize,
     /// The CPU's model name (from /proc/cpuinfo where there is one).
     cpu_model: String,
-    /// The instruction set of the pair kernels on this CPU.
+    /// The form of the pair kernels in this process (`hfdem_particles::pair_kernel`; the key
+    /// keeps its old name so that summaries stay comparable).
     pair_kernel_isa: &'static str,
     rows: &'a [Row],
     checks: Vec<Check>,
@@ -437,7 +438,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
     }
     let checks = checks(&rows);
     let cpu = cpu_model();
-    let isa = hfdem_particles::simd::pair_kernel_isa().name();
+    let isa = hfdem_particles::pair_kernel().name();
     println!(
         "machine: {cpu}, {} cpu(s), pair kernels {isa} (figures depend on the CPU: compare rows from one machine)",
         std::thread::available_parallelism().map_or(1, |n| n.get())

@@ -9,8 +9,7 @@
 //! | item | kind | model | source |
 //! |---|---|---|---|
 //! | [`ParallelBonds`] | stage, phase Force | incremental parallel-bond force and moment, tensile and shear failure | Potyondy & Cundall 2004 (2D, `t = 1 m`); [`law`] |
-//! | [`law::parallel_bond`] | pure pair function | the whole bond law for one pair and one step | as above |
-//! | [`law::parallel_bond_lanes`], [`law_x2::parallel_bond_x2`] | vector forms | the same law, bit for bit, on 16 bonds through arrays / on 2 bonds in registers | as above |
+//! | [`law::parallel_bond`] | pure pair function | the whole bond law for one pair and one step; the stage runs it in vector forms (internal: 16 bonds through arrays, or 2 in registers; [`PairKernel`]) that give its bits | as above |
 //! | [`install_bonds`] | set-up | bond every pair with surface gap `<=` a tolerance, seeded strength spread | PFC genesis, last step |
 //! | [`CrackMonitor`] | stage, phase Monitor | new cracks to an event sink (`hfdem_core::EventSink`: the recording's `/events`) and to a CSV file | — |
 //! | [`specimen::HexBlock`] | set-up | a hexagonal block of equal touching disks (tests, benchmarks) | — |
@@ -81,13 +80,15 @@
 
 mod install;
 pub mod law;
-pub mod law_x2;
 mod output;
 mod params;
 pub mod specimen;
 mod stage;
 pub mod workload;
 
+/// The choice of pair-kernel form (the same bits in every form; for benchmarks), shared with
+/// the contact kernel of `hfdem-particles`: see [`hfdem_kernels`].
+pub use hfdem_kernels::{pair_kernel, PairKernel, UnsupportedKernel, PAIR_KERNEL_ENV};
 pub use install::{
     install_bonds, install_bonds_between, install_bonds_removing_loose, InstallOptions,
     InstallReport,

@@ -4,8 +4,8 @@
 
 use hfdem_bonds::specimen::HexBlock;
 use hfdem_bonds::{install_bonds, InstallOptions, ParallelBondParams, ParallelBonds};
+use hfdem_bonds::{pair_kernel, PairKernel};
 use hfdem_core::*;
-use hfdem_particles::simd::{pair_kernel_isa, PairKernelIsa};
 use hfdem_particles::{Leapfrog, LinearContact, LinearContactParams};
 use proptest::prelude::*;
 
@@ -211,7 +211,7 @@ fn bond_forces_and_moments_are_equal_and_opposite() {
 /// A bonded lattice larger than one chunk of the bond and gather loops, shaken hard enough to
 /// break bonds, run in a pool of `threads` threads with the contact and bond kernels in the form
 /// `kernel`: the particle fingerprint and the cracks.
-fn shaken_lattice(threads: usize, kernel: PairKernelIsa) -> (String, Vec<Crack>, f64) {
+fn shaken_lattice(threads: usize, kernel: PairKernel) -> (String, Vec<Crack>, f64) {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -273,8 +273,8 @@ fn shaken_lattice(threads: usize, kernel: PairKernelIsa) -> (String, Vec<Crack>,
 
 #[test]
 fn same_bits_on_one_and_two_threads() {
-    let one = shaken_lattice(1, pair_kernel_isa());
-    let two = shaken_lattice(2, pair_kernel_isa());
+    let one = shaken_lattice(1, pair_kernel());
+    let two = shaken_lattice(2, pair_kernel());
     assert!(!one.1.is_empty(), "the shaking should break bonds");
     println!("{} cracks, {:.3e} J released", one.1.len(), one.2);
     assert_eq!(one.0, two.0);
@@ -286,10 +286,10 @@ fn same_bits_on_one_and_two_threads() {
 /// vectors) gives the bits of the default form, breaks included.
 #[test]
 fn same_bits_with_every_kernel_form() {
-    let reference = shaken_lattice(2, pair_kernel_isa());
+    let reference = shaken_lattice(2, pair_kernel());
     assert!(!reference.1.is_empty(), "the shaking should break bonds");
     let mut forms = 0;
-    for kernel in PairKernelIsa::ALL.into_iter().filter(|k| k.supported()) {
+    for kernel in PairKernel::ALL.into_iter().filter(|k| k.supported()) {
         let run = shaken_lattice(2, kernel);
         assert_eq!(run.0, reference.0, "{kernel:?}");
         assert_eq!(run.1, reference.1, "{kernel:?}");

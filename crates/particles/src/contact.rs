@@ -7,13 +7,15 @@
 //! Parallel and deterministic: pair forces are computed in parallel into per-pair slots, then each
 //! particle gathers its pairs in increasing pair order, so the bits never depend on thread count.
 
+mod driver;
+
 use crate::energy::{DAMPING, FRICTION, WALL_WORK};
-use crate::law::{linear_pair, linear_pair_lanes, Body, MixedLaw, PairLanes, PairLanesOut, LANES};
-use crate::law_x2::{linear_pair_x2, unxy, xy, BodyX2, LawX2};
+use crate::law::{linear_pair, Body, MixedLaw};
 use crate::neighbors::NeighborGrid;
 use crate::neighbors::{sum_pair_slots, PairAdjacency};
-use crate::simd::{PairKernelIsa, UnsupportedKernel};
+use driver::{BodyView, PairChunk};
 use hfdem_core::{Access, DVec2, DtBound, Field, Phase, Stage, StageError, State};
+use hfdem_kernels::{pair_kernel, PairKernel, UnsupportedKernel};
 use rayon::prelude::*;
 
 /// Parameters of the linear contact model (mixing of stiffness and friction is per material).
@@ -83,7 +85,7 @@ pub struct LinearContact {
     wall_ref: Vec<DVec2>,
     touch_scratch: Vec<(usize, DVec2)>,
     /// The form the pair kernel runs in.
-    kernel: PairKernelIsa,
+    kernel: PairKernel,
 }
 
 impl LinearContact {
@@ -98,19 +100,19 @@ impl LinearContact {
             walls: WallContacts::default(),
             wall_ref: vec![],
             touch_scratch: vec![],
-            kernel: crate::simd::pair_kernel_isa(),
+            kernel: pair_kernel(),
         }
     }
 
-    /// The same stage with its pair kernel in the form `kernel` instead of the detected one
-    /// ([`crate::simd::pair_kernel_isa`]); every form gives the same bits.
-    pub fn with_kernel(mut self, kernel: PairKernelIsa) -> Result<Self, UnsupportedKernel> {
+    /// The same stage with its pair kernel in the form `kernel` instead of the one of the
+    /// process ([`pair_kernel`]), for benchmarks; every form gives the same bits.
+    pub fn with_kernel(mut self, kernel: PairKernel) -> Result<Self, UnsupportedKernel> {
         self.kernel = kernel.check()?;
         Ok(self)
     }
 
     /// The form the pair kernel runs in.
-    pub fn kernel(&self) -> PairKernelIsa {
+    pub fn kernel(&self) -> PairKernel {
         self.kernel
     }
 
@@ -482,444 +484,6 @@ impl LinearContact {
     }
 }
 
-/// One chunk of the particle-particle pair list, evaluated [`LANES`] pairs at a time.
-/// Whether the pair kernel prefetches the second particles of the block four blocks ahead.
-const PREFETCH: bool = true;
-
-/// Software prefetch of `v[i]` into all cache levels (a hint: no effect on results).
-#[cfg(target_arch = "x86_64")]
-#[inline(always)]
-fn prefetch<T>(v: &[T], i: usize) {
-    if i < v.len() {
-        // SAFETY: the pointer is in bounds; prefetching has no architectural effect.
-        unsafe {
-            std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(
-                v.as_ptr().add(i) as *const i8
-            )
-        }
-    }
-}
-
-/// A slice of [`LANES`] values as an array.
-#[inline(always)]
-fn as_lanes<T>(v: &mut [T]) -> &mut [T; LANES] {
-    v.try_into().expect("a full block")
-}
-
-/// The particle arrays the pair kernel reads, as slices of one length.
-struct BodyView<'a> {
-    pos: &'a [DVec2],
-    vel: &'a [DVec2],
-    spin: &'a [f64],
-    rad: &'a [f64],
-    inv_m: &'a [f64],
-    mat: &'a [u16],
-}
-
-impl<'a> BodyView<'a> {
-    /// The same arrays as slices of one length, so that indexing them is checked once per body.
-    #[inline(always)]
-    fn even(&self) -> BodyView<'a> {
-        let np = self.pos.len();
-        BodyView {
-            pos: &self.pos[..np],
-            vel: &self.vel[..np],
-            spin: &self.spin[..np],
-            rad: &self.rad[..np],
-            inv_m: &self.inv_m[..np],
-            mat: &self.mat[..np],
-        }
-    }
-
-    /// Software prefetch of the bodies `js` (a hint: no effect on results; nothing without
-    /// [`PREFETCH`] or off x86_64).
-    #[inline(always)]
-    fn prefetch_bodies(&self, js: &[u32]) {
-        #[cfg(target_arch = "x86_64")]
-        if PREFETCH {
-            for &j in js {
-                let j = j as usize;
-                prefetch(self.pos, j);
-                prefetch(self.vel, j);
-                prefetch(self.spin, j);
-                prefetch(self.rad, j);
-                prefetch(self.inv_m, j);
-            }
-        }
-        #[cfg(not(target_arch = "x86_64"))]
-        let _ = js;
-    }
-
-    /// The kinematics of particle `i`.
-    #[inline(always)]
-    fn body(&self, i: usize) -> Body {
-        Body {
-            x: self.pos[i],
-            v: self.vel[i],
-            w: self.spin[i],
-            r: self.rad[i],
-            inv_m: self.inv_m[i],
-        }
-    }
-}
-
-struct PairChunk<'a> {
-    /// The form to run in (checked against the CPU when it was set).
-    kernel: PairKernelIsa,
-    view: &'a BodyView<'a>,
-    laws: &'a [MixedLaw],
-    n_mat: usize,
-    /// The index in `laws` of every pair's law, when they all share one.
-    uniform_law: Option<usize>,
-    ci: &'a [u32],
-    cj: &'a [u32],
-    dt: f64,
-}
-
-impl PairChunk<'_> {
-    /// Evaluates the chunk into its slots; returns the (damping, friction) work summed in pair
-    /// order.
-    fn run(
-        &self,
-        sh: &mut [DVec2],
-        fo: &mut [DVec2],
-        to: &mut [[f64; 2]],
-        ov: &mut [f64],
-    ) -> (f64, f64) {
-        match self.kernel {
-            // SAFETY: the stage's kernel is Avx512f only when the CPU supports AVX-512F.
-            #[cfg(target_arch = "x86_64")]
-            PairKernelIsa::Avx512f => unsafe { self.run_avx512(sh, fo, to, ov) },
-            // SAFETY: the stage's kernel is Avx2 only when the CPU supports AVX2.
-            #[cfg(target_arch = "x86_64")]
-            PairKernelIsa::Avx2 => unsafe { self.run_avx2(sh, fo, to, ov) },
-            PairKernelIsa::X2 => self.run_x2(sh, fo, to, ov),
-            _ => self.run_generic::<false>(sh, fo, to, ov),
-        }
-    }
-
-    /// Evaluates the chunk two pairs at a time with [`linear_pair_x2`] (an odd last pair with
-    /// the scalar law, which gives the same bits); returns the (damping, friction) work summed
-    /// in pair order. The undamped form is used when no pair's law has a dashpot.
-    fn run_x2(
-        &self,
-        sh: &mut [DVec2],
-        fo: &mut [DVec2],
-        to: &mut [[f64; 2]],
-        ov: &mut [f64],
-    ) -> (f64, f64) {
-        // With one particle law, the wall laws (other materials) do not matter here.
-        let undamped = match self.uniform_law {
-            Some(k) => self.laws[k].undamped(),
-            None => self.laws.iter().all(MixedLaw::undamped),
-        };
-        if undamped {
-            self.run_x2_with::<false>(sh, fo, to, ov)
-        } else {
-            self.run_x2_with::<true>(sh, fo, to, ov)
-        }
-    }
-
-    #[inline(always)]
-    fn run_x2_with<const DAMPED: bool>(
-        &self,
-        sh: &mut [DVec2],
-        fo: &mut [DVec2],
-        to: &mut [[f64; 2]],
-        ov: &mut [f64],
-    ) -> (f64, f64) {
-        let v = self.view;
-        let n = sh.len();
-        let (fo, to, ov) = (&mut fo[..n], &mut to[..n], &mut ov[..n]);
-        let (ci, cj) = (&self.ci[..n], &self.cj[..n]);
-        let v = v.even();
-        let mat = v.mat;
-        let body = |i: usize| v.body(i);
-        let law_of = |i: usize, j: usize| match self.uniform_law {
-            Some(k) => &self.laws[k],
-            None => &self.laws[mat[i] as usize * self.n_mat + mat[j] as usize],
-        };
-        let uniform = self.uniform_law.map(|k| LawX2::splat(&self.laws[k]));
-        let (mut damp, mut fric) = (0.0, 0.0);
-        let mut q = 0;
-        while q + 2 <= n {
-            let ahead = q + 4 * LANES;
-            if ahead + 2 <= n {
-                v.prefetch_bodies(&cj[ahead..ahead + 2]);
-            }
-            let (i0, j0, i1, j1) = (
-                ci[q] as usize,
-                cj[q] as usize,
-                ci[q + 1] as usize,
-                cj[q + 1] as usize,
-            );
-            let a = BodyX2::new(&body(i0), &body(i1));
-            let b = BodyX2::new(&body(j0), &body(j1));
-            let law = match uniform {
-                Some(l) => l,
-                None => LawX2::new(law_of(i0, j0), law_of(i1, j1)),
-            };
-            let mut shear = xy(sh[q], sh[q + 1]);
-            let f = linear_pair_x2::<DAMPED>(&law, &a, &b, &mut shear, self.dt);
-            let [s0, s1] = unxy(shear[0], shear[1]);
-            sh[q] = DVec2::from_array(s0);
-            sh[q + 1] = DVec2::from_array(s1);
-            let [f0, f1] = unxy(f.on_b[0], f.on_b[1]);
-            fo[q] = DVec2::from_array(f0);
-            fo[q + 1] = DVec2::from_array(f1);
-            let [t0, t1] = unxy(f.torque_a, f.torque_b);
-            to[q] = t0;
-            to[q + 1] = t1;
-            let o = f.overlap.to_array();
-            ov[q] = o[0];
-            ov[q + 1] = o[1];
-            let (d, r) = (f.damping_j.to_array(), f.friction_j.to_array());
-            damp += d[0];
-            damp += d[1];
-            fric += r[0];
-            fric += r[1];
-            q += 2;
-        }
-        if q < n {
-            let (i, j) = (ci[q] as usize, cj[q] as usize);
-            let f = linear_pair(law_of(i, j), &body(i), &body(j), &mut sh[q], self.dt);
-            fo[q] = f.on_b;
-            to[q] = [f.torque_a, f.torque_b];
-            ov[q] = f.overlap;
-            damp += f.damping_j;
-            fric += f.friction_j;
-        }
-        (damp, fric)
-    }
-
-    /// The same code compiled for AVX2 (four f64 lanes per register). No FMA: the results are
-    /// the bits of the portable build.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn run_avx2(
-        &self,
-        sh: &mut [DVec2],
-        fo: &mut [DVec2],
-        to: &mut [[f64; 2]],
-        ov: &mut [f64],
-    ) -> (f64, f64) {
-        self.run_generic::<false>(sh, fo, to, ov)
-    }
-
-    /// The same code compiled for AVX-512 (eight f64 lanes per register), again without FMA;
-    /// full blocks are filled by AVX-512 gathers and written back by interleaving permutes
-    /// (the same values moved, so the same bits).
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f")]
-    unsafe fn run_avx512(
-        &self,
-        sh: &mut [DVec2],
-        fo: &mut [DVec2],
-        to: &mut [[f64; 2]],
-        ov: &mut [f64],
-    ) -> (f64, f64) {
-        self.run_generic::<true>(sh, fo, to, ov)
-    }
-
-    /// `SIMD`: move full blocks in and out with AVX-512 gathers and permutes (only in the
-    /// AVX-512F build).
-    #[inline(always)]
-    fn run_generic<const SIMD: bool>(
-        &self,
-        sh: &mut [DVec2],
-        fo: &mut [DVec2],
-        to: &mut [[f64; 2]],
-        ov: &mut [f64],
-    ) -> (f64, f64) {
-        let v = self.view;
-        let n = sh.len();
-        let (fo, to, ov) = (&mut fo[..n], &mut to[..n], &mut ov[..n]);
-        let (ci, cj) = (&self.ci[..n], &self.cj[..n]);
-        let v = v.even();
-        let (np, mat) = (v.pos.len(), v.mat);
-        let body = |i: usize| v.body(i);
-        let one_law = self.uniform_law.is_some();
-        let (mut damp, mut fric) = (0.0, 0.0);
-        let mut lanes = PairLanes::default();
-        if let Some(k) = self.uniform_law {
-            lanes.set_law_all(&self.laws[k]);
-        }
-        let mut out = PairLanesOut::default();
-        let mut start = 0;
-        while start < n {
-            let len = LANES.min(n - start);
-            // Prefetch the second particles four blocks ahead (the leading edge of the
-            // sweep: the first particles and most second ones are already in the cache).
-            let ahead = start + 4 * LANES;
-            if ahead < n {
-                v.prefetch_bodies(&cj[ahead..(ahead + LANES).min(n)]);
-            }
-            #[cfg(target_arch = "x86_64")]
-            let gathered = SIMD && len == LANES && np < (1 << 30) && {
-                let r = start..start + LANES;
-                let (i, j): (&[u32; LANES], &[u32; LANES]) = (
-                    ci[r.clone()].try_into().expect("a full block"),
-                    cj[r.clone()].try_into().expect("a full block"),
-                );
-                let shear: &[DVec2; LANES] = (&sh[r]).try_into().expect("a full block");
-                // SAFETY: only instantiated with SIMD in the AVX-512F build (CPU checked); the
-                // function checks every index against the particle count.
-                unsafe { gather_pairs_avx512(&mut lanes, i, j, shear, &v) };
-                true
-            };
-            #[cfg(not(target_arch = "x86_64"))]
-            let gathered = false;
-            if !gathered {
-                for l in 0..LANES {
-                    // A short last block repeats its last pair in the spare lanes (results
-                    // unused).
-                    let q = start + l.min(len - 1);
-                    let (i, j) = (ci[q] as usize, cj[q] as usize);
-                    assert!(i < np && j < np, "contact pair ({i}, {j}) out of range");
-                    lanes.set_bodies(l, &body(i), &body(j), sh[q]);
-                }
-            }
-            if !one_law {
-                for l in 0..LANES {
-                    let q = start + l.min(len - 1);
-                    let (i, j) = (ci[q] as usize, cj[q] as usize);
-                    let law = &self.laws[mat[i] as usize * self.n_mat + mat[j] as usize];
-                    lanes.set_law(l, law);
-                }
-            }
-            linear_pair_lanes(&mut lanes, self.dt, &mut out);
-            if len == LANES {
-                // A full block: fixed-length slices, so that the stores are unrolled and checked
-                // once per block.
-                let r = start..start + LANES;
-                let (sh, fo, to, ov) = (
-                    as_lanes(&mut sh[r.clone()]),
-                    as_lanes(&mut fo[r.clone()]),
-                    as_lanes(&mut to[r.clone()]),
-                    as_lanes(&mut ov[r]),
-                );
-                #[cfg(target_arch = "x86_64")]
-                let stored = SIMD && {
-                    // SAFETY: only instantiated with SIMD in the AVX-512F build (CPU checked).
-                    unsafe { store_pairs_avx512(&lanes, &out, sh, fo, to) };
-                    true
-                };
-                #[cfg(not(target_arch = "x86_64"))]
-                let stored = false;
-                if !stored {
-                    for l in 0..LANES {
-                        sh[l] = DVec2::new(lanes.shx[l], lanes.shy[l]);
-                        fo[l] = DVec2::new(out.fx[l], out.fy[l]);
-                        to[l] = [out.ta[l], out.tb[l]];
-                    }
-                }
-                *ov = out.overlap;
-                for l in 0..LANES {
-                    damp += out.damping_j[l];
-                    fric += out.friction_j[l];
-                }
-                start += len;
-                continue;
-            }
-            for l in 0..len {
-                let q = start + l;
-                sh[q] = DVec2::new(lanes.shx[l], lanes.shy[l]);
-                fo[q] = DVec2::new(out.fx[l], out.fy[l]);
-                to[q] = [out.ta[l], out.tb[l]];
-                ov[q] = out.overlap[l];
-                damp += out.damping_j[l];
-                fric += out.friction_j[l];
-            }
-            start += len;
-        }
-        (damp, fric)
-    }
-}
-
-/// Fills the bodies and shear histories of a full block of `lanes` for the pairs `(i[l], j[l])`
-/// by AVX-512 gathers and permutes: the values [`PairLanes::set_bodies`] copies, so the same
-/// bits. Panics when an index is not below the particle count; the caller ensures
-/// `v.pos.len() < 2^30` (doubled indices fit an `i32`).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-#[inline]
-unsafe fn gather_pairs_avx512(
-    lanes: &mut PairLanes,
-    i: &[u32; LANES],
-    j: &[u32; LANES],
-    shear: &[DVec2; LANES],
-    v: &BodyView<'_>,
-) {
-    use std::arch::x86_64::*;
-    let np = v.pos.len();
-    assert!(
-        v.vel.len() == np
-            && v.spin.len() == np
-            && v.rad.len() == np
-            && v.inv_m.len() == np
-            && np < (1 << 30)
-    );
-    let top = i.iter().chain(j).fold(0, |m, &k| m.max(k));
-    assert!((top as usize) < np, "contact pair index {top} out of range");
-    const _: () = assert!(LANES.is_multiple_of(8));
-    // SAFETY (whole body): AVX-512F is enabled; every gathered index is below `np`, the length
-    // of all five arrays (`2 q + 1 < 2 np` for the DVec2 arrays); the shear block holds
-    // `2 LANES` f64.
-    unsafe {
-        let (px, vx) = (v.pos.as_ptr() as *const f64, v.vel.as_ptr() as *const f64);
-        let (w, r, m) = (v.spin.as_ptr(), v.rad.as_ptr(), v.inv_m.as_ptr());
-        let sp = shear.as_ptr() as *const f64;
-        let even = _mm512_setr_epi64(0, 2, 4, 6, 8, 10, 12, 14);
-        let odd = _mm512_setr_epi64(1, 3, 5, 7, 9, 11, 13, 15);
-        for o in (0..LANES).step_by(8) {
-            let ii = _mm256_loadu_si256(i.as_ptr().add(o) as *const __m256i);
-            let jj = _mm256_loadu_si256(j.as_ptr().add(o) as *const __m256i);
-            let (i2, j2) = (_mm256_slli_epi32::<1>(ii), _mm256_slli_epi32::<1>(jj));
-            let st =
-                |dst: &mut [f64; LANES], x: __m512d| _mm512_storeu_pd(dst.as_mut_ptr().add(o), x);
-            st(&mut lanes.ax, _mm512_i32gather_pd::<8>(i2, px));
-            st(&mut lanes.ay, _mm512_i32gather_pd::<8>(i2, px.add(1)));
-            st(&mut lanes.avx, _mm512_i32gather_pd::<8>(i2, vx));
-            st(&mut lanes.avy, _mm512_i32gather_pd::<8>(i2, vx.add(1)));
-            st(&mut lanes.aw, _mm512_i32gather_pd::<8>(ii, w));
-            st(&mut lanes.ar, _mm512_i32gather_pd::<8>(ii, r));
-            st(&mut lanes.am, _mm512_i32gather_pd::<8>(ii, m));
-            st(&mut lanes.bx, _mm512_i32gather_pd::<8>(j2, px));
-            st(&mut lanes.by, _mm512_i32gather_pd::<8>(j2, px.add(1)));
-            st(&mut lanes.bvx, _mm512_i32gather_pd::<8>(j2, vx));
-            st(&mut lanes.bvy, _mm512_i32gather_pd::<8>(j2, vx.add(1)));
-            st(&mut lanes.bw, _mm512_i32gather_pd::<8>(jj, w));
-            st(&mut lanes.br, _mm512_i32gather_pd::<8>(jj, r));
-            st(&mut lanes.bm, _mm512_i32gather_pd::<8>(jj, m));
-            let lo = _mm512_loadu_pd(sp.add(2 * o));
-            let hi = _mm512_loadu_pd(sp.add(2 * o + 8));
-            st(&mut lanes.shx, _mm512_permutex2var_pd(lo, even, hi));
-            st(&mut lanes.shy, _mm512_permutex2var_pd(lo, odd, hi));
-        }
-    }
-}
-
-/// Writes a full block's shear histories, forces and torques into the pair slots, interleaving
-/// the lanes with AVX-512 permutes (the values the scalar loop stores, so the same bits).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-#[inline]
-unsafe fn store_pairs_avx512(
-    lanes: &PairLanes,
-    out: &PairLanesOut,
-    sh: &mut [DVec2; LANES],
-    fo: &mut [DVec2; LANES],
-    to: &mut [[f64; 2]; LANES],
-) {
-    use crate::simd::{interleave_avx512, pair_slots_as_f64};
-    // SAFETY: AVX-512F is enabled (this function's contract); the lengths match.
-    unsafe {
-        interleave_avx512(&lanes.shx, &lanes.shy, pair_slots_as_f64(sh));
-        interleave_avx512(&out.fx, &out.fy, pair_slots_as_f64(fo));
-        interleave_avx512(&out.ta, &out.tb, pair_slots_as_f64(to));
-    }
-}
-
 impl Stage for LinearContact {
     fn name(&self) -> &str {
         "linear-contact"
@@ -1100,7 +664,7 @@ mod tests {
             shear_stiffness_n_m: 0.4 * kn,
             friction: 0.5,
         };
-        let kernels = PairKernelIsa::ALL.into_iter().filter(|k| k.supported());
+        let kernels = PairKernel::ALL.into_iter().filter(|k| k.supported());
         for (kernel, materials) in
             kernels.flat_map(|k| [(k, vec![mat(1e7)]), (k, vec![mat(1e7), mat(3e7)])])
         {
@@ -1145,7 +709,7 @@ mod tests {
                 s.particles.torque.iter_mut().for_each(|t| *t = 0.0);
                 stage.run(&mut s).unwrap();
                 let c = &s.contacts;
-                assert!(c.len() > 20 * LANES, "{} pairs", c.len());
+                assert!(c.len() > 20 * crate::law::lanes::LANES, "{} pairs", c.len());
                 if step == 1 {
                     assert_eq!((&c.i, &c.j), (&before.i, &before.j), "the list was rebuilt");
                 }

@@ -11,9 +11,9 @@
 //! Broad phase ([`neighbors`]): an O(N) cell grid builds a Verlet list with a skin, rebuilt only
 //! when a particle has moved more than half the skin. Walls are segments or parry2d polylines
 //! (queried through the polyline's BVH). The pure pair function [`law::linear_pair`] is the whole
-//! contact law, shared by particle-particle and particle-wall contacts; [`law::linear_pair_lanes`]
-//! and [`law_x2::linear_pair_x2`] are its vector forms (the same bits), chosen by
-//! [`simd::pair_kernel_isa`].
+//! contact law, shared by particle-particle and particle-wall contacts. The stage runs the
+//! particle pairs through a vector form of it (internal; the same bits), the one of
+//! [`pair_kernel`] unless [`LinearContact::with_kernel`] names another ([`PairKernel`]).
 //!
 //! Reads and writes in the shared [`hfdem_core::State`]: see each stage's docs. In short, the
 //! contact stage owns `state.contacts` and accumulates forces; the integrator owns kinematics.
@@ -38,9 +38,7 @@ mod contact;
 pub mod energy;
 mod integrate;
 pub mod law;
-pub mod law_x2;
 pub mod neighbors;
-pub mod simd;
 pub mod workload;
 
 /// A seeded generator of uniform numbers in [0, 1) for the unit tests (a 64-bit linear
@@ -58,6 +56,9 @@ pub(crate) fn test_uniform(seed: u64) -> impl FnMut() -> f64 {
 
 pub use contact::{LinearContact, LinearContactParams, WallContacts};
 pub use energy::{DAMPING, FRICTION, LOCAL_DAMPING, WALL_WORK};
+/// The choice of pair-kernel form (the same bits in every form; for benchmarks), shared with
+/// the bond kernel of `hfdem-bonds`: see [`hfdem_kernels`].
+pub use hfdem_kernels::{pair_kernel, PairKernel, UnsupportedKernel, PAIR_KERNEL_ENV};
 pub use integrate::{Gravity, Leapfrog};
 
 use hfdem_core::{Pipeline, PipelineError, Stage, State, TimeStepControl};

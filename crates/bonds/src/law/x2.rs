@@ -1,15 +1,18 @@
-//! [`crate::law::parallel_bond`] on two bonds at once, in two-lane vectors ([`wide::f64x2`]),
-//! for the reason given in `hfdem_particles::law_x2`: the bodies go straight from the particle
-//! arrays into registers and only the results are stored, where the lane kernel
-//! ([`crate::law::parallel_bond_lanes`]) moves every input through arrays in memory.
+//! [`crate::law::parallel_bond`] on two bonds at once, in two-lane vectors (the two-lane form of
+//! the bond kernel, [`hfdem_kernels::PairKernel::TwoLane`]), for the reason given in
+//! [`hfdem_kernels::x2`]: the bodies go straight from the particle arrays into registers and
+//! only the results are stored, where the lane form ([`super::lanes`]) moves every input through
+//! arrays in memory.
 //!
 //! Every lane performs exactly the floating-point operations of `parallel_bond`, in its order,
 //! and selects where it branches (no fused multiply-add), so the bits are those of the scalar
 //! law (the unit test checks random bonds, loaded and failing).
 
-use crate::law::{BondBody, BondLoad, BondProps};
+#[cfg(test)]
+use crate::law::BondProps;
+use crate::law::{BondBody, BondLoad};
 use hfdem_core::BOND_THICKNESS_M;
-use hfdem_particles::law_x2::{pair, xy, Fx};
+use hfdem_kernels::x2::{pair, xy, Fx};
 
 /// One body of each of two bonds, lane by lane.
 #[derive(Debug, Clone, Copy)]
@@ -56,6 +59,7 @@ pub struct BondPropsX2 {
 
 impl BondPropsX2 {
     /// Lane 0 from `p`, lane 1 from `q`.
+    #[cfg(test)]
     pub fn new(p: &BondProps, q: &BondProps) -> Self {
         Self {
             rb: pair(p.radius_m, q.radius_m),
@@ -81,6 +85,7 @@ pub struct BondLoadX2 {
 
 impl BondLoadX2 {
     /// Lane 0 from `p`, lane 1 from `q`.
+    #[cfg(test)]
     pub fn new(p: &BondLoad, q: &BondLoad) -> Self {
         Self {
             fn_n: pair(p.normal_force_n, q.normal_force_n),
@@ -208,7 +213,7 @@ mod tests {
     use super::*;
     use crate::law::parallel_bond;
     use hfdem_core::DVec2;
-    use hfdem_particles::law_x2::unxy;
+    use hfdem_kernels::x2::unxy;
 
     /// Every lane must give the bits of `parallel_bond`: loads, forces, torques, stresses and
     /// the failure, over random loaded bonds of which some fail in tension or in shear.

@@ -1,13 +1,6 @@
-//! [`crate::law::linear_pair`] on two pairs at once, in two-lane vectors ([`wide::f64x2`]: SSE2
-//! on x86_64, NEON on aarch64, plain `f64` pairs elsewhere).
-//!
-//! Why a second vector form next to [`crate::law::linear_pair_lanes`]: the lane kernel moves
-//! every input and intermediate through arrays in memory, which the compiler then loads into
-//! registers; on a CPU with one store per cycle (AMD Zen 1, where the benchmarks run) those
-//! stores, about 45 per pair, cost more than the arithmetic. Here the two bodies of a pair are
-//! loaded straight into registers (a `DVec2` is one 128-bit load; two of them transpose into an
-//! x and a y vector) and only the results are stored. (Four lanes, as two such halves, were
-//! tried and were no faster.)
+//! [`crate::law::linear_pair`] on two pairs at once, in two-lane vectors (the two-lane form of
+//! the contact kernel, [`hfdem_kernels::PairKernel::TwoLane`]; why it exists next to the lane
+//! form: [`hfdem_kernels::x2`]).
 //!
 //! Every lane performs exactly the floating-point operations of `linear_pair`, in its order, and
 //! selects where it branches, so the bits are those of the scalar law (the unit test checks
@@ -15,38 +8,7 @@
 //! is used.
 
 use crate::law::{Body, MixedLaw};
-use hfdem_core::DVec2;
-
-/// The vector type of the kernels.
-pub type Fx = wide::f64x2;
-
-/// Lanes per vector.
-pub const W: usize = 2;
-
-/// Two lanes from two scalars.
-#[inline(always)]
-pub fn pair(a: f64, b: f64) -> Fx {
-    Fx::new([a, b])
-}
-
-/// A `DVec2` as one vector `[x, y]` (one 128-bit load).
-#[inline(always)]
-pub fn v2(d: DVec2) -> Fx {
-    Fx::new([d.x, d.y])
-}
-
-/// The x and the y components of one `DVec2` per lane (two loads and a transpose).
-#[inline(always)]
-pub fn xy(p: DVec2, q: DVec2) -> [Fx; 2] {
-    Fx::transpose([v2(p), v2(q)])
-}
-
-/// The inverse of [`xy`]: lane `l` as an `[x, y]` array.
-#[inline(always)]
-pub fn unxy(x: Fx, y: Fx) -> [[f64; 2]; W] {
-    let [p, q] = Fx::transpose([x, y]);
-    [p.to_array(), q.to_array()]
-}
+use hfdem_kernels::x2::{pair, xy, Fx};
 
 /// One body of each of the two pairs, lane by lane.
 #[derive(Debug, Clone, Copy)]
@@ -236,6 +198,7 @@ pub fn linear_pair_x2<const DAMPED: bool>(
 mod tests {
     use super::*;
     use crate::law::linear_pair;
+    use hfdem_kernels::x2::{unxy, W};
 
     /// Every lane must give the bits of `linear_pair`, damped and undamped, over touching,
     /// separated, slipping, fresh, coincident and infinite-mass pairs.
