@@ -13,9 +13,11 @@
 //! - [`hydro`] (`hfdem-hydro`): the pore-network fluid;
 //! - [`record`] (`hfdem-record`): MCAP recordings;
 //! - [`viz`] (`hfdem-viz`): PNG pictures and plots;
-//! - [`scenario`] (`hfdem-scenario`): RON scenario files, study cases, metrics and reports.
+//! - [`scenario`] (`hfdem-scenario`): RON scenario files, study cases, metrics and reports;
+//! - [`bench`] (`hfdem-bench`): the benchmark workloads (`cargo xtask bench`).
 #![warn(missing_docs)]
 
+pub use hfdem_bench as bench;
 pub use hfdem_bonds as bonds;
 pub use hfdem_core as core;
 pub use hfdem_hydro as hydro;

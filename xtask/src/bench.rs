@@ -10,7 +10,7 @@
 //! `/proc/self/status`, so it covers building, settling and the timed run.
 //!
 //! The bonded rows (`--workloads bonded`, default size 10^5) time the bonded specimen of
-//! [`hfdem_specimen::workload`] instead. The parent makes (or reuses) the genesis tile of about
+//! [`hfdem_bench::specimen`] instead. The parent makes (or reuses) the genesis tile of about
 //! 4,000 disks, `target/bench/bonded_tile.json` (a few minutes, once); a child mirrors it into
 //! the specimen of about N disks, bonds it, puts it under servo confinement, runs a few warm-up
 //! steps, then times the same fixed number of steps of its pipeline (linear contact, parallel
@@ -22,9 +22,9 @@
 //! table on stdout.
 
 use anyhow::{bail, ensure, Context, Result};
+use hfdem_bench::dry::{BedSnapshot, DenseBed, DenseBedConfig, SettleOptions};
+use hfdem_bench::specimen::{BondedSpecimen, BondedSpecimenConfig};
 use hfdem_core::fingerprint;
-use hfdem_particles::workload::{BedSnapshot, DenseBed, DenseBedConfig, SettleOptions};
-use hfdem_specimen::workload::{BondedSpecimen, BondedSpecimenConfig};
 use serde::{Deserialize, Serialize};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -92,10 +92,10 @@ pub struct BenchArgs {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum Workload {
-    /// The dense dry packing (`hfdem_particles::workload`).
+    /// The dense dry packing (`hfdem_bench::dry`).
     #[default]
     Dry,
-    /// The bonded specimen (`hfdem_specimen::workload`).
+    /// The bonded specimen (`hfdem_bench::specimen`).
     Bonded,
 }
 
@@ -446,7 +446,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
     print_table(&rows, &checks);
     let summary = Summary {
         workload: "dry: dense dry packing (docs/benchmarks.md#2-dense-dry-packing): settled beds of 10^4-particle copies, fixed dt 6e-6 s, linear contact, gravity, four walls",
-        bonded_workload: "bonded: bonded specimen (hfdem_specimen::workload, docs/benchmarks.md#3-bonded-specimen): mirrored copies of one genesis tile (R 0.8-1.33 mm uniform, porosity 0.16, 0.1 MPa), sorted into strips, every pair within 1e-3 R_min bonded (thesis granite bonds), linear contact, parallel bonds, leapfrog with local damping 0.7, servo walls at 0.1 MPa, automatic dt at 0.5 of the bound, elastic vibration (no breakage)",
+        bonded_workload: "bonded: bonded specimen (hfdem_bench::specimen, docs/benchmarks.md#3-bonded-specimen): mirrored copies of one genesis tile (R 0.8-1.33 mm uniform, porosity 0.16, 0.1 MPa), sorted into strips, every pair within 1e-3 R_min bonded (thesis granite bonds), linear contact, parallel bonds, leapfrog with local damping 0.7, servo walls at 0.1 MPa, automatic dt at 0.5 of the bound, elastic vibration (no breakage)",
         memory: "bytes_per_particle = (VmHWM - VmRSS before building) / n, each row in a fresh child process (baseline taken after the thread pools started); it covers reading the 1e4 snapshot, tiling, settling and the timed steps",
         cpus: std::thread::available_parallelism().map_or(1, |n| n.get()),
         cpu_model: cpu,

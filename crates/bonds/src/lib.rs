@@ -13,7 +13,6 @@
 //! | [`install_bonds`] | set-up | bond every pair with surface gap `<=` a tolerance, seeded strength spread | PFC genesis, last step |
 //! | [`CrackMonitor`] | stage, phase Monitor | new cracks to an event sink (`hfdem_core::EventSink`: the recording's `/events`) and to a CSV file | — |
 //! | [`specimen::HexBlock`] | set-up | a hexagonal block of equal touching disks (tests, benchmarks) | — |
-//! | [`workload::BondedBlock`] | set-up | the bonded benchmark specimen (a bonded hexagonal block with its pipeline) | — |
 //!
 //! ## Data
 //!
@@ -84,7 +83,6 @@ mod output;
 mod params;
 pub mod specimen;
 mod stage;
-pub mod workload;
 
 /// The choice of pair-kernel form (the same bits in every form; for benchmarks), shared with
 /// the contact kernel of `hfdem-particles`: see [`hfdem_kernels`].

@@ -39,7 +39,6 @@ pub mod energy;
 mod integrate;
 pub mod law;
 pub mod neighbors;
-pub mod workload;
 
 /// A seeded generator of uniform numbers in [0, 1) for the unit tests (a 64-bit linear
 /// congruential generator: tests need repeatable inputs, not statistical quality).

@@ -637,7 +637,7 @@ impl Run {
                         "the stress is within genesis.stress_tolerance but the packing is not in \
                          equilibrium: the frictionless packing still flows; set \
                          genesis.stress_install = Shrink (settles boxes of any size), or generate \
-                         a smaller box and tile it (hfdem_specimen::workload::tile_mirrored)"
+                         a smaller box and tile it (hfdem_specimen::tile_mirrored)"
                     } else {
                         "raise genesis.stress_tolerance or lower genesis.isotropic_stress_pa"
                     },

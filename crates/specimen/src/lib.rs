@@ -7,7 +7,7 @@
 //! | [`LoadFrame`] | stage, phase Monitor | two pairs of walls: held, closing at a speed (platens), or servo-controlled to a stress | PFC2D wall servo (Itasca); Potyondy & Cundall 2004 |
 //! | [`read_frame`] | measurement | wall stresses `sigma = F / L` (t = 1 m) and the frame size | — |
 //! | [`RadiusDistribution`] | set-up | uniform or truncated-normal radii between `R_min` and `R_max` | thesis Table 2 |
-//! | [`workload::BondedSpecimen`] | benchmark | the bonded specimen of `docs/benchmarks.md#3-bonded-specimen`: mirrored genesis tiles, sorted into strips, bonded, under servo walls (`cargo xtask bench`, bonded rows) | `docs/benchmarks.md#3-bonded-specimen` |
+//! | [`tile_mirrored`], [`sort_into_strips`] | set-up | a larger specimen from mirrored copies of one genesis tile; disks sorted into strips (memory order) | — |
 //!
 //! ## Data
 //!
@@ -32,7 +32,7 @@ pub mod file;
 pub mod frame;
 pub mod genesis;
 pub mod radii;
-pub mod workload;
+pub mod tiling;
 
 pub use file::{
     load_or_generate, SpecimenError, SpecimenFile, SpecimenSource, SPECIMEN_FORMAT,
@@ -44,3 +44,4 @@ pub use genesis::{
     PackedDisk, Packing, StressInstall,
 };
 pub use radii::{RadiusDistribution, RadiusLaw};
+pub use tiling::{sort_into_strips, tile_mirrored};

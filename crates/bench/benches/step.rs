@@ -6,10 +6,10 @@
 //! has left one with the same parameters; otherwise it is settled here first (about 6 x 10^4
 //! steps, half a minute or so).
 //!
-//! `cargo bench -p hfdem-particles --bench step`
+//! `cargo bench -p hfdem-bench --bench step`
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use hfdem_particles::workload::{BedSnapshot, DenseBed, DenseBedConfig, SettleOptions};
+use hfdem_bench::dry::{BedSnapshot, DenseBed, DenseBedConfig, SettleOptions};
 use std::hint::black_box;
 use std::path::PathBuf;
 

@@ -7,15 +7,15 @@
 //! per particle (coordination 6) where a genesis specimen has about 2 (coordination ~4). The
 //! specimen vibrates elastically (small deterministic velocities, no breakage) while timed.
 //!
-//! `cargo bench -p hfdem-bonds --bench bonded_step`
+//! `cargo bench -p hfdem-bench --bench bonded_step`
 //!
 //! The "Bonded specimen" workload of `docs/benchmarks.md#3-bonded-specimen` itself (mirrored genesis tiles under servo
-//! walls, `hfdem_specimen::workload`) is what the bonded rows of `cargo xtask bench` time
+//! walls, `hfdem_bench::specimen`) is what the bonded rows of `cargo xtask bench` time
 //! (`--workloads bonded`, N = 10^5 on 1 and 2 threads, against the 1e7
 //! particle-steps/s on 1 thread and 1.7x that on 2), in fresh processes.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use hfdem_bonds::workload::{BondedBlock, BondedBlockConfig};
+use hfdem_bench::block::{BondedBlock, BondedBlockConfig};
 use hfdem_core::{Pipeline, State};
 use std::hint::black_box;
 

@@ -1,6 +1,6 @@
 //! A bonded hexagonal block for kernel benchmarks (the criterion bench `bonded_step`). The
 //! bonded rows of `cargo xtask bench` time the genesis specimen of `docs/benchmarks.md#3-bonded-specimen` instead
-//! (`hfdem_specimen::workload`).
+//! ([`crate::specimen`]).
 //!
 //! | item | value (see [`BondedBlockConfig::for_count`]) |
 //! |---|---|
@@ -16,14 +16,14 @@
 //! 10^5 particles is built in a fraction of a second.
 //!
 //! ```
-//! use hfdem_bonds::workload::{BondedBlock, BondedBlockConfig};
+//! use hfdem_bench::block::{BondedBlock, BondedBlockConfig};
 //! let mut b = BondedBlock::build(BondedBlockConfig::for_count(1200).unwrap()).unwrap();
 //! b.pipeline.run_steps(&mut b.state, 10).unwrap();
 //! assert_eq!(b.state.cracks.len(), 0);
 //! ```
 
-use crate::specimen::HexBlock;
-use crate::{install_bonds, InstallOptions, ParallelBondParams, ParallelBonds};
+use hfdem_bonds::specimen::HexBlock;
+use hfdem_bonds::{install_bonds, InstallOptions, ParallelBondParams, ParallelBonds};
 use hfdem_core::{DVec2, Material, Pipeline, Stage, State, TimeStepControl};
 use hfdem_particles::{Leapfrog, LinearContact, LinearContactParams};
 

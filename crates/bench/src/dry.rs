@@ -13,7 +13,7 @@
 //! between copies (where the inner walls were) rearrange a little.
 //!
 //! ```no_run
-//! use hfdem_particles::workload::{DenseBed, DenseBedConfig, SettleOptions};
+//! use hfdem_bench::dry::{DenseBed, DenseBedConfig, SettleOptions};
 //! // The settled 10^4 bed (about 6 x 10^4 steps) ...
 //! let base = DenseBed::settled(DenseBedConfig::default()).unwrap();
 //! // ... tiled ten times into a 10^5 bed, briefly settled again.
@@ -27,11 +27,11 @@
 //! about 1.3 MB for 10^4 particles) so that the benchmark settles the 10^4 bed once and its child
 //! processes tile it.
 
-use crate::{Gravity, Leapfrog, LinearContact, LinearContactParams};
 use hfdem_core::{
     DVec2, Material, ParticleShape, ParticleSpec, Pipeline, PipelineError, Stage, State,
     TimeStepControl, Wall,
 };
+use hfdem_particles::{Gravity, Leapfrog, LinearContact, LinearContactParams};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::io::{self, Read, Write};

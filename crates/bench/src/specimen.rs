@@ -2,7 +2,7 @@
 //!
 //! | item | value ([`BondedSpecimenConfig::default`]) |
 //! |---|---|
-//! | tile | one genesis packing ([`crate::generate`]) of a 130 x 132 mm box: radii uniform in 0.8-1.328 mm (`R_max / R_min = 1.66`), porosity 0.16, isotropic stress 0.1 MPa (stress tolerance 5 %, the benchmark does not need the PFC 1 %), seed 1; about 4,000 disks (a larger tile does not settle its servo within genesis's step limit) |
+//! | tile | one genesis packing ([`hfdem_specimen::generate`]) of a 130 x 132 mm box: radii uniform in 0.8-1.328 mm (`R_max / R_min = 1.66`), porosity 0.16, isotropic stress 0.1 MPa (stress tolerance 5 %, the benchmark does not need the PFC 1 %), seed 1; about 4,000 disks (a larger tile does not settle its servo within genesis's step limit) |
 //! | specimen | `nx x ny` copies of the tile, mirrored in turn about each shared side ([`tile_mirrored`]), so that a disk pressed on a tile wall meets its own image across the seam; 5 x 5 tiles (650 x 660 mm) for N = 10^5 |
 //! | order | disks sorted into horizontal strips of one largest diameter, by `x` within a strip ([`sort_into_strips`]; LIGGGHTS sorts its atoms spatially by default too) |
 //! | rock | the default granite of the lab cases: contact modulus 7 GPa (`k_n = 2 E_c t`), `k_n / k_s` 2.5, friction 0.5, 2630 kg/m3; the thesis parallel bonds ([`ParallelBondParams::default`]) at every pair within `1e-3 R_min`, seed 1; disks left without a bond removed |
@@ -12,15 +12,15 @@
 //! Genesis of a tile takes minutes, so [`BondedSpecimen::build`] loads the tile from a specimen
 //! file when there is one ([`load_or_generate`]) and writes it otherwise.
 
-use crate::file::{load_or_generate, SpecimenSource};
-use crate::frame::{AxisControl, FrameWalls, LoadFrame};
-use crate::genesis::{GenesisParams, PackedDisk, Packing};
-use crate::radii::RadiusDistribution;
 use hfdem_bonds::{
     install_bonds_removing_loose, InstallOptions, ParallelBondParams, ParallelBonds,
 };
 use hfdem_core::{DVec2, Material, Pipeline, StageList, State, TimeStepControl, BOND_THICKNESS_M};
 use hfdem_particles::{Leapfrog, LinearContact, LinearContactParams};
+use hfdem_specimen::{
+    load_or_generate, sort_into_strips, tile_mirrored, AxisControl, FrameWalls, GenesisParams,
+    GenesisPhase, LoadFrame, RadiusDistribution, SpecimenSource,
+};
 use std::path::Path;
 
 /// Parameters of the bonded benchmark specimen.
@@ -130,54 +130,6 @@ impl BondedSpecimenConfig {
     }
 }
 
-/// `nx x ny` copies of `tile`, each mirrored about the sides it shares with its neighbours
-/// (copy `(cx, cy)` is flipped in `x` when `cx` is odd and in `y` when `cy` is odd), so that
-/// each seam faces its own mirror image. The box of the result starts at the tile's lower-left
-/// corner.
-pub fn tile_mirrored(tile: &Packing, nx: usize, ny: usize) -> Packing {
-    let lo = tile.box_low_m;
-    let size = tile.box_size_m;
-    let mut disks = Vec::with_capacity(tile.disks.len() * nx * ny);
-    for cy in 0..ny {
-        for cx in 0..nx {
-            for d in &tile.disks {
-                let (u, v) = (d.x - lo.x, d.y - lo.y);
-                let u = if cx % 2 == 1 { size.x - u } else { u };
-                let v = if cy % 2 == 1 { size.y - v } else { v };
-                disks.push(PackedDisk {
-                    x: lo.x + cx as f64 * size.x + u,
-                    y: lo.y + cy as f64 * size.y + v,
-                    r: d.r,
-                });
-            }
-        }
-    }
-    Packing {
-        box_low_m: lo,
-        box_size_m: DVec2::new(nx as f64 * size.x, ny as f64 * size.y),
-        porosity: tile.porosity,
-        stress_pa: tile.stress_pa,
-        floaters: tile.floaters * nx * ny,
-        floaters_before_elimination: tile.floaters_before_elimination * nx * ny,
-        steps: tile.steps,
-        disks,
-    }
-}
-
-/// Sorts the disks into horizontal strips one largest diameter high, by `x` within a strip (a
-/// disk's neighbours are then near it in memory). Deterministic: ties keep their order.
-pub fn sort_into_strips(packing: &mut Packing) {
-    let h = 2.0 * packing.disks.iter().map(|d| d.r).fold(0.0, f64::max);
-    if !(h > 0.0) {
-        return;
-    }
-    let y0 = packing.box_low_m.y;
-    packing.disks.sort_by(|a, b| {
-        let (sa, sb) = (((a.y - y0) / h).floor(), ((b.y - y0) / h).floor());
-        sa.total_cmp(&sb).then(a.x.total_cmp(&b.x))
-    });
-}
-
 /// The bonded specimen with its pipeline (linear contact, parallel bonds, leapfrog, servo walls).
 pub struct BondedSpecimen {
     /// The state: disks, bonds, contacts, walls.
@@ -208,7 +160,7 @@ impl BondedSpecimen {
     pub fn build(
         config: &BondedSpecimenConfig,
         tile_path: &Path,
-        progress: impl FnMut(crate::genesis::GenesisPhase, f64),
+        progress: impl FnMut(GenesisPhase, f64),
     ) -> Result<Self, String> {
         let [nx, ny] = config.tiles;
         if nx < 1 || ny < 1 {
@@ -302,59 +254,6 @@ impl BondedSpecimen {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn small_tile() -> Packing {
-        Packing {
-            box_low_m: DVec2::new(1.0, 2.0),
-            box_size_m: DVec2::new(4.0, 3.0),
-            porosity: 0.5,
-            stress_pa: DVec2::ONE,
-            floaters: 0,
-            floaters_before_elimination: 0,
-            steps: 1,
-            disks: vec![
-                PackedDisk {
-                    x: 1.5,
-                    y: 2.5,
-                    r: 0.5,
-                },
-                PackedDisk {
-                    x: 4.0,
-                    y: 4.0,
-                    r: 0.2,
-                },
-            ],
-        }
-    }
-
-    #[test]
-    fn mirrored_tiles_meet_their_images_at_the_seams() {
-        let t = small_tile();
-        let p = tile_mirrored(&t, 2, 2);
-        assert_eq!(p.disks.len(), 8);
-        assert_eq!(p.box_size_m, DVec2::new(8.0, 6.0));
-        // copy (1, 0): flipped in x about the seam at x = 5
-        assert_eq!((p.disks[2].x, p.disks[2].y), (8.5, 2.5));
-        assert_eq!((p.disks[3].x, p.disks[3].y), (6.0, 4.0));
-        // copy (0, 1): flipped in y about the seam at y = 5
-        assert_eq!((p.disks[4].x, p.disks[4].y), (1.5, 7.5));
-        // copy (1, 1): flipped in both
-        assert_eq!((p.disks[6].x, p.disks[6].y), (8.5, 7.5));
-    }
-
-    #[test]
-    fn strips_order_rows_then_x() {
-        let mut p = small_tile();
-        p.disks.push(PackedDisk {
-            x: 1.2,
-            y: 2.1,
-            r: 0.5,
-        });
-        sort_into_strips(&mut p);
-        let xs: Vec<f64> = p.disks.iter().map(|d| d.x).collect();
-        // strips of 1 m from y = 2: the two disks below y = 3 first, by x
-        assert_eq!(xs, vec![1.2, 1.5, 4.0]);
-    }
 
     #[test]
     fn for_count_picks_tiles_near_the_count() {

@@ -2,8 +2,8 @@
 //! inside, the specimen stays elastic under its servo walls, and the result bits do not
 //! depend on the thread count.
 
+use hfdem_bench::specimen::{BondedSpecimen, BondedSpecimenConfig};
 use hfdem_core::fingerprint;
-use hfdem_specimen::workload::{BondedSpecimen, BondedSpecimenConfig};
 use hfdem_specimen::GenesisParams;
 
 fn small_config() -> BondedSpecimenConfig {
