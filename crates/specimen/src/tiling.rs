@@ -40,6 +40,8 @@ pub fn tile_mirrored(tile: &Packing, nx: usize, ny: usize) -> Packing {
 
 /// Sorts the disks into horizontal strips one largest diameter high, by `x` within a strip (a
 /// disk's neighbours are then near it in memory). Deterministic: ties keep their order.
+// `!(h > 0.0)` also catches a NaN radius.
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
 pub fn sort_into_strips(packing: &mut Packing) {
     let h = 2.0 * packing.disks.iter().map(|d| d.r).fold(0.0, f64::max);
     if !(h > 0.0) {
