@@ -6,6 +6,9 @@
 //!
 //! Parallel and deterministic: pair forces are computed in parallel into per-pair slots, then each
 //! particle gathers its pairs in increasing pair order, so the bits never depend on thread count.
+//! A task's pairs go through the form of the kernel the stage was given ([`PairKernel`]); the
+//! block loops that run each form are in `contact/driver.rs`, the law itself in
+//! [`crate::law::linear_pair`].
 
 mod driver;
 
