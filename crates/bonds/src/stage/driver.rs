@@ -157,6 +157,10 @@ impl BondView<'_> {
 
     /// Evaluates the intact bonds of one chunk into its slots; returns the failures in bond
     /// order.
+    ///
+    /// `#[inline]`: the stage's task closure, in another module (and so, in a release build, in
+    /// another codegen unit), inlines it, as it did when the drivers sat in the stage file.
+    #[inline]
     pub(super) fn run(&self, s: &mut Slots<'_>) -> Vec<Failure> {
         match self.kernel {
             // SAFETY: the stage's kernel is LanesAvx512 only when the CPU supports AVX-512F.
@@ -173,6 +177,7 @@ impl BondView<'_> {
     /// Evaluates the intact bonds of one chunk into its slots two at a time with
     /// [`parallel_bond_x2`] (a lone last bond repeats itself in the second lane, whose results
     /// are unused); returns the failures in bond order.
+    #[inline]
     fn run_x2(&self, s: &mut Slots<'_>) -> Vec<Failure> {
         let mut failed = Vec::new();
         let len = s.normal.len();

@@ -88,6 +88,10 @@ pub(super) struct PairChunk<'a> {
 impl PairChunk<'_> {
     /// Evaluates the chunk into its slots; returns the (damping, friction) work summed in pair
     /// order.
+    ///
+    /// `#[inline]`: the stage's task closure, in another module (and so, in a release build, in
+    /// another codegen unit), inlines it, as it did when the drivers sat in the stage file.
+    #[inline]
     pub(super) fn run(
         &self,
         sh: &mut [DVec2],
@@ -110,6 +114,7 @@ impl PairChunk<'_> {
     /// Evaluates the chunk two pairs at a time with [`linear_pair_x2`] (an odd last pair with
     /// the scalar law, which gives the same bits); returns the (damping, friction) work summed
     /// in pair order. The undamped form is used when no pair's law has a dashpot.
+    #[inline]
     fn run_x2(
         &self,
         sh: &mut [DVec2],
