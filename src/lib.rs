@@ -14,7 +14,7 @@
 //! - [`record`] (`hfdem-record`): MCAP recordings;
 //! - [`viz`] (`hfdem-viz`): PNG pictures and plots;
 //! - [`scenario`] (`hfdem-scenario`): RON scenario files, study cases, metrics and reports;
-//! - [`bench`] (`hfdem-bench`): the benchmark workloads (`cargo xtask bench`).
+//! - [`bench`](mod@bench) (`hfdem-bench`): the benchmark workloads (`cargo xtask bench`).
 #![warn(missing_docs)]
 
 pub use hfdem_bench as bench;
