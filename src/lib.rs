@@ -11,6 +11,8 @@
 //! - [`specimen`] (`hfdem-specimen`): specimen genesis, specimen files, the load frame;
 //! - [`lubrication`] (`hfdem-lubrication`): squeeze films and the drag of a fluid at rest;
 //! - [`hydro`] (`hfdem-hydro`): the pore-network fluid;
+//! - [`lab`] (`hfdem-lab`): the lab tests of bonded rock (compression, tension, Brazilian) and
+//!   the measurements on their curves and crack patterns;
 //! - [`record`] (`hfdem-record`): MCAP recordings;
 //! - [`viz`] (`hfdem-viz`): PNG pictures and plots;
 //! - [`scenario`] (`hfdem-scenario`): RON scenario files, study cases, metrics and reports.
@@ -19,6 +21,7 @@
 pub use hfdem_bonds as bonds;
 pub use hfdem_core as core;
 pub use hfdem_hydro as hydro;
+pub use hfdem_lab as lab;
 pub use hfdem_lubrication as lubrication;
 pub use hfdem_particles as particles;
 pub use hfdem_record as record;

@@ -1,8 +1,10 @@
 //! `cargo xtask calibrate`: finds the parallel-bond micro-parameters that reproduce target macro
-//! properties by running the lab cases, the way PFC users calibrate by hand, but automatically.
+//! properties by running the lab tests, the way PFC users calibrate by hand, but automatically.
 //!
-//! Each iteration runs `ucs` (compression only) and `direct-tension` on the same specimens, side
-//! by side on two threads, then updates the micro-parameters from the misfits:
+//! Each iteration runs the lab library's tests (`hfdem-lab`, not the scenario runner) on the
+//! specimens of the `ucs` scenario: an unconfined compression and a direct tension test of
+//! every seed (the settings of the `ucs` case: strain rate, grip depth), the two series side by
+//! side on two threads, then updates the micro-parameters from the misfits:
 //!
 //! - `E`: the contact and bond moduli together, `E_c, E_b <- E_c, E_b * E_target / E` (the
 //!   elastic response is linear in the moduli at fixed geometry);
@@ -17,8 +19,9 @@
 //! shear failure no longer limits the strength, so raising `tau_c` further changes nothing. The
 //! calibrated rock is written as a RON file that a lab scenario uses with `rock_file`.
 
-use hfdem_scenario::format::{DirectTension, Rock, Ucs};
-use hfdem_scenario::{LoadedScenario, RunSummary, Setup};
+use hfdem_lab::{compression, direct_tension, mean_std, specimen, LabRun, Rock, TestResult};
+use hfdem_scenario::format::Ucs;
+use hfdem_scenario::{LoadedScenario, Setup};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
@@ -86,13 +89,21 @@ fn parse_targets(s: &str) -> Result<Targets, String> {
     Ok(t)
 }
 
-fn metric(s: &RunSummary, name: &str, scale: f64) -> Result<f64, String> {
-    s.metrics
-        .iter()
-        .find(|m| m.name == name)
-        .map(|m| m.value * scale)
-        .filter(|v| v.is_finite())
-        .ok_or_else(|| format!("case {}: no finite metric `{name}`", s.case))
+/// The mean of `f` over `tests` in the unit of the `ucs` case's metric (`unit` Pa), back in
+/// Pa: the figures the case reported (the same round trip, so the iterations are unchanged).
+fn mean_of(
+    tests: &[TestResult],
+    f: impl Fn(&TestResult) -> f64,
+    unit: f64,
+    what: &str,
+) -> Result<f64, String> {
+    let v: Vec<f64> = tests.iter().map(f).collect();
+    let m = mean_std(&v).0 / unit * unit;
+    if m.is_finite() {
+        Ok(m)
+    } else {
+        Err(format!("no finite {what}"))
+    }
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -102,38 +113,46 @@ struct Measured {
     ucs_pa: f64,
 }
 
-/// The compression-only ucs scenario and the direct-tension scenario of `rock` on the
-/// specimens of `ucs`.
-fn test_scenarios(
+/// One series of tests of `rock` on the specimens of `ucs`, one test per seed: compression
+/// (`tension` false) or direct tension.
+fn series(
     base: &LoadedScenario,
     ucs: &Ucs,
-    rock: Rock,
-) -> (LoadedScenario, LoadedScenario) {
-    let mut comp = base.clone();
-    comp.scenario.setup = Setup::Ucs(Ucs {
-        rock,
-        rock_file: None,
-        with_tension: false,
-        // the iterations need the strength, not the quasi-static check
-        rate_check_fraction: 0.0,
-        ..ucs.clone()
-    });
-    let mut tens = base.clone();
-    tens.name = "direct-tension".into();
-    tens.scenario.setup = Setup::DirectTension(DirectTension {
-        rock,
-        rock_file: None,
-        specimen: ucs.specimen.clone(),
-        strain_rate_1_s: ucs.strain_rate_1_s,
-        grip_depth_radii: ucs.grip_depth_radii,
-        reference_ratio: 0.437,
-        tolerance: 1.0,
-    });
-    (comp, tens)
+    rock: &Rock,
+    tension: bool,
+) -> Result<Vec<TestResult>, String> {
+    let dir = base.path.parent().unwrap_or(std::path::Path::new("."));
+    let control = hfdem_scenario::cases::time_control(&base.scenario);
+    let mut out = Vec::new();
+    for &seed in &ucs.specimen.seeds {
+        let g = hfdem_scenario::cases::lab::genesis_for(&ucs.specimen, seed);
+        let path = ucs.specimen.file_for(dir, seed, None);
+        let mut progress = |_: f64| {};
+        let mut monitors = Vec::new;
+        let mut run = LabRun {
+            control,
+            progress: &mut progress,
+            monitors: &mut monitors,
+        };
+        let sp = specimen(rock, &g, &path, None).map_err(|e| e.to_string())?;
+        let t = if tension {
+            direct_tension(
+                rock,
+                sp,
+                ucs.grip_depth_radii,
+                ucs.strain_rate_1_s,
+                &mut run,
+            )
+        } else {
+            compression(rock, sp, None, ucs.strain_rate_1_s, &mut run)
+        };
+        out.push(t.map_err(|e| e.to_string())?);
+    }
+    Ok(out)
 }
 
-/// Runs the compression and the tension test of `rock`: one after the other when `parallel` is
-/// false (the first iteration, which may make the specimen files both share), else on two
+/// Runs the compression and the tension tests of `rock`: one after the other when `parallel`
+/// is false (the first iteration, which may make the specimen files both share), else on two
 /// threads.
 fn measure(
     base: &LoadedScenario,
@@ -141,23 +160,22 @@ fn measure(
     rock: Rock,
     parallel: bool,
 ) -> Result<Measured, String> {
-    let (comp, tens) = test_scenarios(base, ucs, rock);
     let (c, t) = if parallel {
         std::thread::scope(|scope| {
-            let c = scope.spawn(|| hfdem_scenario::run(&comp, &mut |_| {}));
-            let t = hfdem_scenario::run(&tens, &mut |_| {});
+            let c = scope.spawn(|| series(base, ucs, &rock, false));
+            let t = series(base, ucs, &rock, true);
             (c.join().expect("the compression thread"), t)
         })
     } else {
-        let t = hfdem_scenario::run(&tens, &mut |_| {});
-        (hfdem_scenario::run(&comp, &mut |_| {}), t)
+        let t = series(base, ucs, &rock, true);
+        (series(base, ucs, &rock, false), t)
     };
-    let c = c.map_err(|e| e.to_string())?;
-    let t = t.map_err(|e| e.to_string())?;
+    let c = c.map_err(|e| format!("compression: {e}"))?;
+    let t = t.map_err(|e| format!("direct tension: {e}"))?;
     Ok(Measured {
-        young_pa: metric(&c, "E (mean)", 1e9)?,
-        ucs_pa: metric(&c, "UCS (mean)", 1e6)?,
-        tension_pa: metric(&t, "sigma_t (mean)", 1e6)?,
+        young_pa: mean_of(&c, |r| r.young_pa, 1e9, "E (mean)")?,
+        ucs_pa: mean_of(&c, |r| r.peak_pa, 1e6, "UCS (mean)")?,
+        tension_pa: mean_of(&t, |r| r.peak_pa, 1e6, "sigma_t (mean)")?,
     })
 }
 

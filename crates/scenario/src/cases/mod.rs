@@ -260,18 +260,69 @@ pub fn build(
     ctx: &mut CaseContext,
 ) -> Result<Pipeline, ScenarioError> {
     let mut stages: StageList = stages.into();
-    if let Some(rec) = &ctx.recorder {
-        if ctx.runs > 0 {
+    for m in monitor_stages(
+        sc.record_every_steps,
+        &ctx.recorder,
+        &mut ctx.runs,
+        &ctx.interrupt,
+    ) {
+        stages.push(m);
+    }
+    Pipeline::build(stages, time_control(sc), state).map_err(pipeline_error)
+}
+
+/// The runner's stages after the physics of one sub-run: the recording stage when recording
+/// (starting the recorder's next run after the first) and the Ctrl-C watch.
+fn monitor_stages(
+    record_every_steps: u64,
+    recorder: &Option<SharedRecorder>,
+    runs: &mut u32,
+    interrupt: &Arc<AtomicBool>,
+) -> Vec<Box<dyn Stage>> {
+    let mut stages: Vec<Box<dyn Stage>> = Vec::new();
+    if let Some(rec) = recorder {
+        if *runs > 0 {
             rec.lock().unwrap_or_else(|e| e.into_inner()).next_run();
         }
-        stages.push(Box::new(RecordStage::new(
-            rec.clone(),
-            sc.record_every_steps,
-        )));
+        stages.push(Box::new(RecordStage::new(rec.clone(), record_every_steps)));
     }
-    ctx.runs += 1;
-    stages.push(Box::new(WatchInterrupt(ctx.interrupt.clone())));
-    Pipeline::build(stages, time_control(sc), state).map_err(pipeline_error)
+    *runs += 1;
+    stages.push(Box::new(WatchInterrupt(interrupt.clone())));
+    stages
+}
+
+/// Runs `f`, a call into the lab library (`hfdem-lab`), with the scenario's time control, the
+/// context's progress, and the runner's recording and interrupt stages appended to each
+/// pipeline it builds (as [`build`] does); its error becomes the runner's ([`lab_error`]).
+pub fn with_lab<T>(
+    sc: &Scenario,
+    ctx: &mut CaseContext,
+    f: impl FnOnce(&mut hfdem_lab::LabRun) -> Result<T, hfdem_lab::LabError>,
+) -> Result<T, ScenarioError> {
+    let every = sc.record_every_steps;
+    let CaseContext {
+        progress,
+        recorder,
+        interrupt,
+        runs,
+        ..
+    } = ctx;
+    let mut monitors = || monitor_stages(every, recorder, runs, interrupt);
+    let mut run = hfdem_lab::LabRun {
+        control: time_control(sc),
+        progress: &mut **progress,
+        monitors: &mut monitors,
+    };
+    f(&mut run).map_err(lab_error)
+}
+
+/// Maps a lab-library error to the runner's: a set-up error to [`ScenarioError::Setup`], a
+/// pipeline error as [`pipeline_error`] does (same variants and messages as before the move).
+pub fn lab_error(e: hfdem_lab::LabError) -> ScenarioError {
+    match e {
+        hfdem_lab::LabError::Setup(m) => ScenarioError::Setup(m),
+        hfdem_lab::LabError::Pipeline(p) => pipeline_error(p),
+    }
 }
 
 /// Maps a pipeline error to the runner's error (bad set-up or instability).

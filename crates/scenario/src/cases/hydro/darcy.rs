@@ -7,7 +7,7 @@
 //! The skeleton is held still (no mechanics): a permeability test at the genesis stress.
 
 use super::fluid_param_checks;
-use crate::cases::lab::{genesis_for, resolve_rock, specimen, specimen_path};
+use crate::cases::lab::{genesis_for, resolve_rock, specimen_path};
 use crate::cases::lab::{lab_checks, LabSpecimens, Rock};
 use crate::cases::{pipeline_error, Case, CaseContext};
 use crate::error::ScenarioError;
@@ -20,6 +20,7 @@ use hfdem_core::{
 use hfdem_hydro::{
     Boundaries, Boundary, FluidParams, FluidUpdate, HydroParams, HydroReadout, PoreNetwork,
 };
+use hfdem_lab::specimen;
 use serde::{Deserialize, Serialize};
 
 /// The exact check of `darcy-permeability`: a regular hexagonal packing of equal bonded disks.
@@ -185,7 +186,7 @@ fn hex_permeability(
         .collect();
     let x: Vec<f64> = pts.iter().map(|q| q.0).collect();
     let y: Vec<f64> = pts.iter().map(|q| q.1).collect();
-    let (a, b) = crate::cases::lab::fit_line(&x, &y);
+    let (a, b) = hfdem_lab::fit_line(&x, &y);
     let worst = pts
         .iter()
         .map(|q| (q.1 - (a + b * q.0)).abs())
@@ -208,7 +209,7 @@ pub fn run(
     let seed = s.specimen.seeds[0];
     let g = genesis_for(&s.specimen, seed);
     let path = specimen_path(ctx, &s.specimen, seed, None);
-    let sp = specimen(&rock, &g, &path, None)?;
+    let sp = specimen(&rock, &g, &path, None).map_err(crate::cases::lab_error)?;
     let size = sp.packing.box_size_m;
     let mut out = CaseOutcome {
         particles: sp.state.particles.len(),
@@ -270,7 +271,7 @@ pub fn run(
     fig = fig.curve("bonded specimen", CurveStyle::Points, points.clone());
     // the exact check
     let h = s.hex;
-    let mut hex = State::new(vec![crate::cases::lab::rock_material(&rock)]);
+    let mut hex = State::new(vec![hfdem_lab::rock_material(&rock)]);
     HexBlock {
         columns: h.columns,
         rows: h.rows,

@@ -2,7 +2,8 @@
 //! `hydrofrac-viscosity`, `hydrofrac-loading-rate`): the block with its borehole, confinement by
 //! servo walls, the injection run with the pore-network stage of `hfdem-hydro`, and the
 //! analysis of the fracture it leaves (crack cloud axis, length, wetted length, speed, branches,
-//! principal stress directions).
+//! principal stress directions: the measurements are the lab library's, `hfdem-lab`, re-exported
+//! here).
 
 pub mod darcy;
 pub mod hydrofrac;
@@ -10,15 +11,17 @@ pub mod loading_rate;
 pub mod sweeps;
 pub mod viscosity;
 
-use super::lab::{
-    bonded_stages, genesis_for, servo_speed_cap, specimen, specimen_path, LabSpecimens, Rock,
-};
-use super::{build, pipeline_error, CaseContext};
+use super::lab::{genesis_for, specimen_path, LabSpecimens, Rock};
+use super::{build, lab_error, pipeline_error, with_lab, CaseContext};
 use crate::error::ScenarioError;
 use crate::format::{Check, Scenario, TopLevel};
 use crate::report::{Colour, MapFigure, MapSegment};
 use hfdem_core::{fingerprint, Crack, CrackKind, DVec2, Pipeline, State};
 use hfdem_hydro::{Borehole, Boundaries, DomainView, HydroParams, HydroReadout, PoreNetwork};
+pub use hfdem_lab::{
+    arms, crack_axis, extent_along, most_compressive, particle_stresses, tip_speed,
+};
+use hfdem_lab::{bonded_stages, servo_speed_cap, specimen};
 use hfdem_specimen::{load_or_generate, read_frame, AxisControl, FrameWalls, LoadFrame};
 use hydrofrac::Hydrofrac;
 use serde::{Deserialize, Serialize};
@@ -142,15 +145,10 @@ pub fn tensile_strength(
             let seed = sp.seeds[0];
             let g = genesis_for(sp, seed);
             let path = specimen_path(ctx, sp, seed, None);
-            let spec = specimen(rock, &g, &path, None)?;
-            let t = super::lab::direct_tension(
-                sc,
-                rock,
-                spec,
-                *grip_depth_radii,
-                *strain_rate_1_s,
-                ctx,
-            )?;
+            let t = with_lab(sc, ctx, |run| {
+                let spec = specimen(rock, &g, &path, None)?;
+                hfdem_lab::direct_tension(rock, spec, *grip_depth_radii, *strain_rate_1_s, run)
+            })?;
             Ok(t.peak_pa)
         }
     }
@@ -177,7 +175,7 @@ pub fn inject(
     let centre = lo + 0.5 * size;
     let rb = s.borehole_radius_m;
     let keep = move |p: DVec2, r: f64| (p - centre).length() - r > rb;
-    let mut sp = specimen(rock, &g, &path, Some(&keep))?;
+    let mut sp = specimen(rock, &g, &path, Some(&keep)).map_err(lab_error)?;
     let state = &mut sp.state;
     let r_max = state.particles.max_radius();
     let walls = FrameWalls::add_box(state, lo, lo + size, 0.25 * size.max_element(), 1);
@@ -315,131 +313,6 @@ pub fn inject(
 
 fn run_block(pipe: &mut Pipeline, state: &mut State, n: u64) -> Result<(), ScenarioError> {
     pipe.run_steps(state, n).map_err(pipeline_error)
-}
-
-/// The crack cloud's principal axis (unit vector), its mean location, and the angle between the
-/// axis and the vertical (sigma_max), degrees, from the covariance of the crack locations about
-/// their mean.
-pub fn crack_axis(cracks: &[Crack]) -> Option<(DVec2, DVec2, f64)> {
-    if cracks.len() < 3 {
-        return None;
-    }
-    let mean = cracks.iter().map(|c| c.location_m).sum::<DVec2>() / cracks.len() as f64;
-    let (mut cxx, mut cyy, mut cxy) = (0.0, 0.0, 0.0);
-    for c in cracks {
-        let d = c.location_m - mean;
-        cxx += d.x * d.x;
-        cyy += d.y * d.y;
-        cxy += d.x * d.y;
-    }
-    let phi = 0.5 * (2.0 * cxy).atan2(cxx - cyy);
-    let axis = DVec2::new(phi.cos(), phi.sin());
-    let to_vertical = axis.y.abs().min(1.0).acos().to_degrees();
-    Some((axis, mean, to_vertical))
-}
-
-/// Tip-to-tip extent of points along `axis` through `centre`, taking only the points within
-/// `band` of the axis line.
-pub fn extent_along(
-    points: impl Iterator<Item = DVec2>,
-    centre: DVec2,
-    axis: DVec2,
-    band: f64,
-) -> f64 {
-    let normal = DVec2::new(-axis.y, axis.x);
-    let (mut lo, mut hi) = (0.0f64, 0.0f64);
-    for p in points {
-        let d = p - centre;
-        if d.dot(normal).abs() <= band {
-            let s = d.dot(axis);
-            lo = lo.min(s);
-            hi = hi.max(s);
-        }
-    }
-    hi - lo
-}
-
-/// Arms of the crack pattern around the borehole: contiguous groups of 15-degree sectors
-/// (beyond `r_min` from the centre) holding at least `min_cracks` cracks each. A single straight
-/// fracture has 2; branching near the borehole gives more.
-pub fn arms(cracks: &[Crack], centre: DVec2, r_min: f64, min_cracks: usize) -> usize {
-    const BINS: usize = 24;
-    let mut count = [0usize; BINS];
-    for c in cracks {
-        let d = c.location_m - centre;
-        if d.length() > r_min {
-            let a = d.y.atan2(d.x).rem_euclid(std::f64::consts::TAU);
-            count[((a / std::f64::consts::TAU * BINS as f64) as usize).min(BINS - 1)] += 1;
-        }
-    }
-    let full: Vec<bool> = count.iter().map(|&n| n >= min_cracks).collect();
-    if full.iter().all(|&f| f) {
-        return 1;
-    }
-    (0..BINS)
-        .filter(|&k| full[k] && !full[(k + BINS - 1) % BINS])
-        .count()
-}
-
-/// Propagation speed of the fracture tip: the farthest crack from the centre as a function of
-/// time, between the times it passes 25 % and 75 % of its final distance, m/s (NaN when it does
-/// not).
-pub fn tip_speed(cracks: &[Crack], centre: DVec2) -> f64 {
-    let mut tip = Vec::with_capacity(cracks.len());
-    let mut far = 0.0f64;
-    for c in cracks {
-        far = far.max((c.location_m - centre).length());
-        tip.push((c.time_s, far));
-    }
-    let cross = |level: f64| tip.iter().find(|p| p.1 >= level).map(|p| p.0);
-    match (cross(0.25 * far), cross(0.75 * far)) {
-        (Some(a), Some(b)) if b > a => 0.5 * far / (b - a),
-        _ => f64::NAN,
-    }
-}
-
-/// The mean stress of each particle from its contact and bond forces,
-/// `sigma = (1 / A) sum_c (x_c - x_p) (x) f_c` (tension positive; `A = pi R^2 t`), as
-/// `[sxx, syy, sxy]`. Wall contacts are not in the shared contact list and are left out.
-pub fn particle_stresses(state: &State) -> Vec<[f64; 3]> {
-    let p = &state.particles;
-    let mut s = vec![[0.0f64; 3]; p.len()];
-    let mut add = |i: usize, j: usize, f_on_j: DVec2| {
-        let d = p.position[j] - p.position[i];
-        let (ri, rj) = (p.radius[i], p.radius[j]);
-        let xc = p.position[i] + d * (ri / (ri + rj));
-        for (k, f) in [(i, -f_on_j), (j, f_on_j)] {
-            let r = xc - p.position[k];
-            let a = std::f64::consts::PI * p.radius[k] * p.radius[k];
-            s[k][0] += r.x * f.x / a;
-            s[k][1] += r.y * f.y / a;
-            s[k][2] += 0.5 * (r.x * f.y + r.y * f.x) / a;
-        }
-    };
-    let c = &state.contacts;
-    for k in 0..c.len() {
-        if c.overlap_m[k] > 0.0 {
-            add(c.i[k] as usize, c.j[k] as usize, c.force_on_j_n[k]);
-        }
-    }
-    let b = &state.bonds;
-    for k in 0..b.len() {
-        if b.intact[k] {
-            add(b.i[k] as usize, b.j[k] as usize, b.force_on_j_n[k]);
-        }
-    }
-    s
-}
-
-/// The most compressive principal stress (compression positive) and its direction (unit) of a
-/// `[sxx, syy, sxy]` tensor given tension positive.
-pub fn most_compressive(t: [f64; 3]) -> (f64, DVec2) {
-    let (sxx, syy, sxy) = (t[0], t[1], t[2]);
-    let m = 0.5 * (sxx + syy);
-    let r = (0.25 * (sxx - syy).powi(2) + sxy * sxy).sqrt();
-    let theta_max = 0.5 * (2.0 * sxy).atan2(sxx - syy);
-    let theta = theta_max + std::f64::consts::FRAC_PI_2;
-    (-(m - r), DVec2::new(theta.cos(), theta.sin()))
 }
 
 const GREY: Colour = [205, 205, 205];

@@ -4,13 +4,14 @@
 //! `q = (1 + sin phi) / (1 - sin phi)` and cohesion `c = C0 (1 - sin phi) / (2 cos phi)`.
 
 use super::{
-    compression, curve_series, fit_line, genesis_for, lab_checks, mean_std, outcome_from, specimen,
-    specimen_path, LabSpecimens, Rock,
+    curve_series, genesis_for, lab_checks, outcome_from, specimen_path, LabSpecimens, Rock,
 };
-use crate::cases::{Case, CaseContext};
+use crate::cases::{with_lab, Case, CaseContext};
 use crate::error::ScenarioError;
 use crate::format::{Check, Scenario, TopLevel};
 use crate::report::{CaseOutcome, CurveStyle, Figure, Metric, OutputFile};
+pub use hfdem_lab::mohr_coulomb;
+use hfdem_lab::{compression, fit_line, mean_std, specimen};
 use serde::{Deserialize, Serialize};
 
 /// `biaxial` parameters.
@@ -57,13 +58,6 @@ impl Case for Biaxial {
     }
 }
 
-/// Mohr-Coulomb friction angle (degrees) and cohesion (Pa) from the fit `sigma_1 = c0 + q s3`.
-pub fn mohr_coulomb(c0: f64, q: f64) -> (f64, f64) {
-    let sin_phi = (q - 1.0) / (q + 1.0);
-    let phi = sin_phi.asin();
-    (phi.to_degrees(), c0 * (1.0 - sin_phi) / (2.0 * phi.cos()))
-}
-
 /// Runs the case.
 pub fn run(
     sc: &Scenario,
@@ -82,8 +76,10 @@ pub fn run(
         let g = genesis_for(&s.specimen, seed);
         let path = specimen_path(ctx, &s.specimen, seed, None);
         for &s3 in &s.confinements_pa {
-            let sp = specimen(&s.rock, &g, &path, None)?;
-            let t = compression(sc, &s.rock, sp, Some(s3), s.strain_rate_1_s, ctx)?;
+            let t = with_lab(sc, ctx, |run| {
+                let sp = specimen(&s.rock, &g, &path, None)?;
+                compression(&s.rock, sp, Some(s3), s.strain_rate_1_s, run)
+            })?;
             points.push((seed, s3, t.peak_pa));
             tests.push(t);
         }

@@ -8,13 +8,13 @@
 //! `cracks.csv` of the first seed.
 
 use super::{
-    curve_series, direct_tension, genesis_for, lab_checks, mean_std, outcome_from, specimen,
-    specimen_path, LabSpecimens, Rock,
+    curve_series, genesis_for, lab_checks, outcome_from, specimen_path, LabSpecimens, Rock,
 };
-use crate::cases::{Case, CaseContext};
+use crate::cases::{lab_error, with_lab, Case, CaseContext};
 use crate::error::ScenarioError;
 use crate::format::{Check, Scenario, TopLevel};
 use crate::report::{CaseOutcome, Metric, OutputFile};
+use hfdem_lab::{direct_tension, mean_std, specimen};
 use serde::{Deserialize, Serialize};
 
 /// `direct-tension` parameters.
@@ -76,16 +76,11 @@ pub fn run(
     for &seed in &s.specimen.seeds {
         let g = genesis_for(&s.specimen, seed);
         let path = specimen_path(ctx, &s.specimen, seed, None);
-        let sp = specimen(&s.rock, &g, &path, None)?;
+        let sp = specimen(&s.rock, &g, &path, None).map_err(lab_error)?;
         specimens.push((sp.packing.porosity, sp.bonds, sp.source));
-        tests.push(direct_tension(
-            sc,
-            &s.rock,
-            sp,
-            s.grip_depth_radii,
-            s.strain_rate_1_s,
-            ctx,
-        )?);
+        tests.push(with_lab(sc, ctx, |run| {
+            direct_tension(&s.rock, sp, s.grip_depth_radii, s.strain_rate_1_s, run)
+        })?);
     }
     let refs: Vec<_> = tests.iter().collect();
     let mut out = outcome_from(&refs);

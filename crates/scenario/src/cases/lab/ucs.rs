@@ -9,13 +9,13 @@
 //! Bonnet granite E = 69 GPa, nu = 0.26, UCS = 200 MPa (Potyondy & Cundall 2004).
 
 use super::{
-    compression, curve_series, direct_tension, genesis_for, lab_checks, mean_std, outcome_from,
-    specimen, specimen_path, LabSpecimens, Rock,
+    curve_series, genesis_for, lab_checks, outcome_from, specimen_path, LabSpecimens, Rock,
 };
-use crate::cases::{Case, CaseContext};
+use crate::cases::{with_lab, Case, CaseContext};
 use crate::error::ScenarioError;
 use crate::format::{Check, Scenario, TopLevel};
 use crate::report::{CaseOutcome, Metric, OutputFile};
+use hfdem_lab::{compression, direct_tension, mean_std, specimen};
 use serde::{Deserialize, Serialize};
 
 /// `ucs` parameters.
@@ -107,18 +107,15 @@ pub fn run(sc: &Scenario, s: &Ucs, ctx: &mut CaseContext) -> Result<CaseOutcome,
     for &seed in &s.specimen.seeds {
         let g = genesis_for(&s.specimen, seed);
         let path = specimen_path(ctx, &s.specimen, seed, None);
-        let sp = specimen(&s.rock, &g, &path, None)?;
-        comp.push(compression(sc, &s.rock, sp, None, s.strain_rate_1_s, ctx)?);
-        if s.with_tension {
+        comp.push(with_lab(sc, ctx, |run| {
             let sp = specimen(&s.rock, &g, &path, None)?;
-            tens.push(direct_tension(
-                sc,
-                &s.rock,
-                sp,
-                s.grip_depth_radii,
-                s.strain_rate_1_s,
-                ctx,
-            )?);
+            compression(&s.rock, sp, None, s.strain_rate_1_s, run)
+        })?);
+        if s.with_tension {
+            tens.push(with_lab(sc, ctx, |run| {
+                let sp = specimen(&s.rock, &g, &path, None)?;
+                direct_tension(&s.rock, sp, s.grip_depth_radii, s.strain_rate_1_s, run)
+            })?);
         }
     }
     // the quasi-static check: the first seed again, loaded more slowly
@@ -126,9 +123,12 @@ pub fn run(sc: &Scenario, s: &Ucs, ctx: &mut CaseContext) -> Result<CaseOutcome,
         (true, Some(&seed)) => {
             let g = genesis_for(&s.specimen, seed);
             let path = specimen_path(ctx, &s.specimen, seed, None);
-            let sp = specimen(&s.rock, &g, &path, None)?;
             let rate = s.rate_check_fraction * s.strain_rate_1_s;
-            Some((seed, compression(sc, &s.rock, sp, None, rate, ctx)?))
+            let t = with_lab(sc, ctx, |run| {
+                let sp = specimen(&s.rock, &g, &path, None)?;
+                compression(&s.rock, sp, None, rate, run)
+            })?;
+            Some((seed, t))
         }
         _ => None,
     };
