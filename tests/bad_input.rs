@@ -384,3 +384,134 @@ fn settings_a_case_uses_are_accepted_and_defaults_count_as_unset() {
     )
     .unwrap();
 }
+
+#[test]
+fn setup_fields_a_case_replaces_or_does_not_read_are_refused() {
+    let lr = "hydrofrac-loading-rate";
+    refused(
+        lr,
+        &["setup.base.injection=Rate(flow_rate_m3_s: 1e-4, initial_pressure_pa: 6e6)"],
+        &[
+            "setup.base.injection: the hydrofrac-loading-rate case does not read it",
+            "setup.strain_rates_1_s",
+        ],
+    );
+    refused(
+        lr,
+        &["setup.base.max_injection_time_s=0.1"],
+        &["setup.base.max_injection_time_s: the hydrofrac-loading-rate case"],
+    );
+    for f in [
+        "breakdown_tolerance=0.2",
+        "orientation_tolerance_deg=10",
+        "poisson_ratio=0.2",
+        "biot_coefficient=0.5",
+    ] {
+        let name = f.split('=').next().unwrap();
+        refused(
+            lr,
+            &[&format!("setup.base.{f}")],
+            &[&format!(
+                "setup.base.{name}: the hydrofrac-loading-rate case"
+            )],
+        );
+    }
+    let v = "hydrofrac-viscosity";
+    refused(
+        v,
+        &["setup.base.fluid.viscosity_pa_s=0.1"],
+        &[
+            "setup.base.fluid.viscosity_pa_s: the hydrofrac-viscosity case replaces it",
+            "setup.viscosities_pa_s",
+        ],
+    );
+    refused(
+        v,
+        &["setup.base.fluid.initial_aperture_m=1e-6"],
+        &["setup.apertures_m"],
+    );
+    refused(
+        v,
+        &["setup.base.breakdown_tolerance=0.2"],
+        &["setup.base.breakdown_tolerance: the hydrofrac-viscosity case"],
+    );
+    refused(
+        "darcy-permeability",
+        &["setup.fluid.initial_aperture_m=1e-6"],
+        &["setup.fluid.initial_aperture_m", "setup.apertures_m"],
+    );
+    refused(
+        "ucs",
+        &["setup.with_tension=false", "setup.grip_depth_radii=5"],
+        &["setup.grip_depth_radii: the ucs case", "with_tension"],
+    );
+    refused(
+        "ucs",
+        &[
+            "setup.with_tension=false",
+            "setup.ucs_over_tension_range=(3, 9)",
+        ],
+        &["setup.ucs_over_tension_range"],
+    );
+    refused(
+        "ucs",
+        &[
+            "setup.rate_check_fraction=0",
+            "setup.rate_check_tolerance=0.1",
+        ],
+        &["setup.rate_check_tolerance", "rate_check_fraction"],
+    );
+    for case in ["restitution-wet", "two-sphere-collision"] {
+        refused(
+            case,
+            &["setup.fluid_density_kg_m3=1200"],
+            &["setup.fluid_density_kg_m3", "setup.fluid_drag=true"],
+        );
+    }
+}
+
+#[test]
+fn hydrofrac_requires_what_its_sweeps_refuse() {
+    let p = common::scenarios().join("hydrofrac.ron");
+    for f in [
+        "injection",
+        "max_injection_time_s",
+        "breakdown_tolerance",
+        "orientation_tolerance_deg",
+        "poisson_ratio",
+        "biot_coefficient",
+    ] {
+        let e = err(&p, &[&format!("setup.{f}=None")]);
+        assert_eq!(e.exit_code(), 2, "{e}");
+        let msg = e.to_string();
+        assert!(
+            msg.contains(&format!("setup.{f}")) && msg.contains("missing"),
+            "{msg}"
+        );
+    }
+    // the sweep over viscosity reports Haimson-Fairhurst and runs the base's injection
+    let p = common::scenarios().join("hydrofrac-viscosity.ron");
+    let e = err(&p, &["setup.base.injection=None"]);
+    assert!(e.to_string().contains("setup.base.injection"), "{e}");
+}
+
+#[test]
+fn darcy_refuses_the_rock_mechanics_it_does_not_run() {
+    for f in [
+        "friction=0.9",
+        "contact_modulus_pa=9e9",
+        "bonds.tensile_strength_pa=2e7",
+    ] {
+        let name = f.split(['=', '.']).next().unwrap();
+        refused(
+            "darcy-permeability",
+            &[&format!("setup.rock.{f}")],
+            &[
+                &format!("setup.rock.{name}: the darcy-permeability case"),
+                "bond_gap_ratio",
+            ],
+        );
+    }
+    let p = common::scenarios().join("darcy-permeability.ron");
+    load(&p, &["setup.rock.bond_gap_ratio=0.01".to_string()]).unwrap();
+}

@@ -128,7 +128,8 @@ struct RunArgs {
     /// Record the run to an MCAP file (open it in Foxglove, or `cargo xtask inspect`).
     #[arg(long, value_name = "FILE.mcap")]
     record: Option<PathBuf>,
-    /// Recording interval in steps (default: the scenario's record_every_steps).
+    /// Recording interval in steps, with --record (same as --set record_every_steps=N; default:
+    /// the scenario's record_every_steps).
     #[arg(long, value_name = "N")]
     record_every: Option<u64>,
 }
@@ -226,6 +227,15 @@ fn run(args: RunArgs) -> ExitCode {
     if let Some(seed) = args.seed {
         sets.push(format!("seed={seed}"));
     }
+    // `--record-every N` is `--set record_every_steps=N`, so a case that records nothing refuses
+    // it the same way; without `--record` there is nothing to record
+    if let Some(n) = args.record_every {
+        if args.record.is_none() {
+            eprintln!("error: --record-every {n}: nothing is recorded without --record FILE.mcap");
+            return ExitCode::from(2);
+        }
+        sets.push(format!("record_every_steps={n}"));
+    }
     let loaded = if args.case.ends_with(".mcap") {
         hfdem_scenario::load_recorded(Path::new(&args.case), &sets)
     } else {
@@ -243,7 +253,7 @@ fn run(args: RunArgs) -> ExitCode {
     });
     let opts = hfdem_scenario::RunOptions {
         record: args.record.clone(),
-        record_every_steps: args.record_every,
+        record_every_steps: None,
         interrupt: Some(interrupt_flag()),
     };
     let mut progress = Progress::new(&loaded.name);

@@ -142,6 +142,27 @@ fn bad_inputs_exit_2_with_a_message() {
             "contact.damping_ratio",
         ),
         (vec!["run".into(), "no-such-case".into()], "available"),
+        // --record-every is record_every_steps: darcy records nothing and refuses it
+        (
+            vec![
+                "run".into(),
+                "darcy-permeability".into(),
+                "--record".into(),
+                dir.join("d.mcap").display().to_string(),
+                "--record-every".into(),
+                "5".into(),
+            ],
+            "record_every_steps: the darcy-permeability case",
+        ),
+        (
+            vec![
+                "run".into(),
+                "collision-pair".into(),
+                "--record-every".into(),
+                "5".into(),
+            ],
+            "without --record",
+        ),
     ];
     for (args, expect) in cases {
         let a: Vec<&str> = args.iter().map(|s| s.as_str()).collect();

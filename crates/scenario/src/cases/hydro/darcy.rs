@@ -39,7 +39,8 @@ pub struct HexCheck {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DarcyPermeability {
-    /// The rock.
+    /// The rock: only `bond_gap_ratio` is read (the skeleton is held still), the other fields
+    /// are refused unless at their defaults.
     #[serde(default)]
     pub rock: Rock,
     /// A RON file holding the rock, relative to the scenario file's directory.
@@ -47,7 +48,8 @@ pub struct DarcyPermeability {
     pub rock_file: Option<String>,
     /// The specimen (first seed).
     pub specimen: LabSpecimens,
-    /// Fluid (its `initial_aperture_m` is replaced by each of `apertures_m`).
+    /// Fluid (its `initial_aperture_m` is replaced by each of `apertures_m`, and refused here
+    /// unless left at its default).
     #[serde(default)]
     pub fluid: hfdem_hydro::FluidParams,
     /// Initial apertures w0 to test, m (each > 0).
@@ -75,6 +77,13 @@ impl Case for DarcyPermeability {
     fn validate(&self, _sc: &Scenario, c: &mut Check) {
         lab_checks(c, "setup", &self.rock, &self.specimen);
         fluid_param_checks(c, "setup.fluid", &self.fluid);
+        unread_rock_fields(c, &self.rock);
+        if self.fluid.initial_aperture_m != FluidParams::default().initial_aperture_m {
+            c.unused(
+                "setup.fluid.initial_aperture_m",
+                "setup.fluid.initial_aperture_m: the darcy-permeability case replaces it by each of setup.apertures_m; remove it".into(),
+            );
+        }
         if self.apertures_m.is_empty() {
             c.error(
                 "setup.apertures_m".into(),
@@ -113,6 +122,35 @@ impl Case for DarcyPermeability {
     }
     fn run(&self, sc: &Scenario, ctx: &mut CaseContext) -> Result<CaseOutcome, ScenarioError> {
         run(sc, self, ctx)
+    }
+}
+
+/// The skeleton is held still, so of the rock only `bond_gap_ratio` (which pairs are bonded,
+/// hence the channels) enters: the other fields given other than their defaults are refused.
+fn unread_rock_fields(c: &mut Check, rock: &Rock) {
+    let d = Rock::default();
+    let fields = [
+        (
+            "contact_modulus_pa",
+            rock.contact_modulus_pa != d.contact_modulus_pa,
+        ),
+        (
+            "contact_stiffness_ratio",
+            rock.contact_stiffness_ratio != d.contact_stiffness_ratio,
+        ),
+        ("friction", rock.friction != d.friction),
+        ("density_kg_m3", rock.density_kg_m3 != d.density_kg_m3),
+        ("bonds", rock.bonds != d.bonds),
+        ("local_damping", rock.local_damping != d.local_damping),
+    ];
+    for (name, given) in fields {
+        if given {
+            let at = format!("setup.rock.{name}");
+            let message = format!(
+                "{at}: the darcy-permeability case holds the skeleton still (no mechanics), so of the rock only setup.rock.bond_gap_ratio is read; remove it"
+            );
+            c.unused(&at, message);
+        }
     }
 }
 

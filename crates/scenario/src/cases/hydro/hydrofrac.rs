@@ -48,10 +48,14 @@ pub struct Hydrofrac {
     /// Pressure update.
     #[serde(default)]
     pub update: hfdem_hydro::FluidUpdate,
-    /// How the borehole is loaded.
-    pub injection: hfdem_hydro::BoreholeLoading,
-    /// Injection stops after this time at the latest, s (> 0).
-    pub max_injection_time_s: f64,
+    /// How the borehole is loaded (required; the `hydrofrac-loading-rate` sweep sets its own
+    /// ramps and refuses it).
+    #[serde(default)]
+    pub injection: Option<hfdem_hydro::BoreholeLoading>,
+    /// Injection stops after this time at the latest, s (> 0; required, and refused by the
+    /// `hydrofrac-loading-rate` sweep, which derives it from each ramp).
+    #[serde(default)]
+    pub max_injection_time_s: Option<f64>,
     /// After the peak, the run stops once the borehole pressure has fallen by this fraction of
     /// it, in (0, 1).
     pub stop_pressure_drop: f64,
@@ -62,14 +66,21 @@ pub struct Hydrofrac {
     pub sample_every_steps: u64,
     /// Source of T for the breakdown references.
     pub tension: TensionSource,
-    /// Poisson's ratio for Haimson-Fairhurst, in [0, 0.5).
-    pub poisson_ratio: f64,
-    /// Biot coefficient for Haimson-Fairhurst, in [0, 1].
-    pub biot_coefficient: f64,
-    /// Relative tolerance of the breakdown pressure against Hubbert-Willis (> 0).
-    pub breakdown_tolerance: f64,
-    /// Largest angle between the crack cloud's axis and sigma_max, degrees (> 0).
-    pub orientation_tolerance_deg: f64,
+    /// Poisson's ratio for Haimson-Fairhurst, in [0, 0.5) (required by the cases that report
+    /// Haimson-Fairhurst, refused by `hydrofrac-loading-rate`).
+    #[serde(default)]
+    pub poisson_ratio: Option<f64>,
+    /// Biot coefficient for Haimson-Fairhurst, in [0, 1] (as `poisson_ratio`).
+    #[serde(default)]
+    pub biot_coefficient: Option<f64>,
+    /// Relative tolerance of the breakdown pressure against Hubbert-Willis, in (0, 1] (required;
+    /// the sweeps judge other figures and refuse it).
+    #[serde(default)]
+    pub breakdown_tolerance: Option<f64>,
+    /// Largest angle between the crack cloud's axis and sigma_max, degrees, in (0, 90]
+    /// (required; the sweeps judge other figures and refuse it).
+    #[serde(default)]
+    pub orientation_tolerance_deg: Option<f64>,
 }
 
 impl Case for Hydrofrac {
@@ -80,18 +91,120 @@ impl Case for Hydrofrac {
     }
     fn validate(&self, _sc: &Scenario, c: &mut Check) {
         hydrofrac_checks(c, "setup", self);
+        required(c, "setup", self, &ALL_FIELDS);
     }
     fn run(&self, sc: &Scenario, ctx: &mut CaseContext) -> Result<CaseOutcome, ScenarioError> {
         run(sc, self, ctx)
     }
 }
 
-/// Breakdown references `(Hubbert-Willis, Haimson-Fairhurst)` with zero initial pore pressure.
-pub fn breakdown_references(s: &Hydrofrac, t: f64) -> (f64, f64) {
-    let hw = 3.0 * s.sigma_min_pa - s.sigma_max_pa + t;
-    let nu = s.poisson_ratio;
-    let eta = s.biot_coefficient * (1.0 - 2.0 * nu) / (2.0 * (1.0 - nu));
-    (hw, hw / (2.0 * (1.0 - eta)))
+/// The optional fields of [`Hydrofrac`] that a case either needs or replaces.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Field {
+    /// `injection`.
+    Injection,
+    /// `max_injection_time_s`.
+    MaxInjectionTime,
+    /// `breakdown_tolerance`.
+    BreakdownTolerance,
+    /// `orientation_tolerance_deg`.
+    OrientationTolerance,
+    /// `poisson_ratio`.
+    PoissonRatio,
+    /// `biot_coefficient`.
+    BiotCoefficient,
+}
+
+/// Every optional field of [`Hydrofrac`].
+pub(crate) const ALL_FIELDS: [Field; 6] = [
+    Field::Injection,
+    Field::MaxInjectionTime,
+    Field::BreakdownTolerance,
+    Field::OrientationTolerance,
+    Field::PoissonRatio,
+    Field::BiotCoefficient,
+];
+
+impl Field {
+    fn name(self) -> &'static str {
+        match self {
+            Field::Injection => "injection",
+            Field::MaxInjectionTime => "max_injection_time_s",
+            Field::BreakdownTolerance => "breakdown_tolerance",
+            Field::OrientationTolerance => "orientation_tolerance_deg",
+            Field::PoissonRatio => "poisson_ratio",
+            Field::BiotCoefficient => "biot_coefficient",
+        }
+    }
+    fn is_given(self, s: &Hydrofrac) -> bool {
+        match self {
+            Field::Injection => s.injection.is_some(),
+            Field::MaxInjectionTime => s.max_injection_time_s.is_some(),
+            Field::BreakdownTolerance => s.breakdown_tolerance.is_some(),
+            Field::OrientationTolerance => s.orientation_tolerance_deg.is_some(),
+            Field::PoissonRatio => s.poisson_ratio.is_some(),
+            Field::BiotCoefficient => s.biot_coefficient.is_some(),
+        }
+    }
+    fn example(self) -> &'static str {
+        match self {
+            Field::Injection => {
+                "a loading, e.g. Rate(flow_rate_m3_s: 1e-4, initial_pressure_pa: 6e6)"
+            }
+            Field::MaxInjectionTime => "> 0 s",
+            Field::BreakdownTolerance => "(0, 1]",
+            Field::OrientationTolerance => "(0, 90] deg",
+            Field::PoissonRatio => "[0, 0.5)",
+            Field::BiotCoefficient => "[0, 1]",
+        }
+    }
+}
+
+/// Each of `fields` must be given in `s` (at `path`).
+pub(crate) fn required(c: &mut Check, path: &str, s: &Hydrofrac, fields: &[Field]) {
+    for &f in fields {
+        if !f.is_given(s) {
+            c.error(
+                format!("{path}.{}", f.name()),
+                "missing".into(),
+                f.example().into(),
+            );
+        }
+    }
+}
+
+/// Each of `fields` is replaced or not read by the sweep `kind`: given in `s` (at `path`), it is
+/// refused with `why`.
+pub(crate) fn refused(
+    c: &mut Check,
+    path: &str,
+    s: &Hydrofrac,
+    kind: &str,
+    fields: &[(Field, &str)],
+) {
+    for &(f, why) in fields {
+        if f.is_given(s) {
+            let at = format!("{path}.{}", f.name());
+            let message = format!("{at}: the {kind} case does not read it ({why}); remove it");
+            c.unused(&at, message);
+        }
+    }
+}
+
+/// Hubbert-Willis breakdown (the Kirsch initiation) `3 sigma_min - sigma_max + T`, Pa, with zero
+/// initial pore pressure.
+pub fn hubbert_willis(s: &Hydrofrac, t: f64) -> f64 {
+    3.0 * s.sigma_min_pa - s.sigma_max_pa + t
+}
+
+/// Haimson-Fairhurst breakdown with zero initial pore pressure, Pa (NaN without
+/// `poisson_ratio` and `biot_coefficient`, which the cases that report it require).
+pub fn haimson_fairhurst(s: &Hydrofrac, t: f64) -> f64 {
+    let (Some(nu), Some(alpha)) = (s.poisson_ratio, s.biot_coefficient) else {
+        return f64::NAN;
+    };
+    let eta = alpha * (1.0 - 2.0 * nu) / (2.0 * (1.0 - nu));
+    hubbert_willis(s, t) / (2.0 * (1.0 - eta))
 }
 
 /// What the analysis of one injection found.
@@ -196,7 +309,7 @@ pub fn run(
     let t = tensile_strength(sc, &s.rock, &s.tension, ctx)?;
     let inj = inject(sc, s, None, ctx)?;
     let f = analyse(&inj);
-    let (hw, hf) = breakdown_references(s, t);
+    let (hw, hf) = (hubbert_willis(s, t), haimson_fairhurst(s, t));
     let mut out = CaseOutcome {
         steps: inj.state.clock.step,
         sim_time_s: inj.state.clock.time_s,
@@ -217,7 +330,7 @@ pub fn run(
         "MPa",
         f.breakdown_pa / 1e6,
         hw / 1e6,
-        s.breakdown_tolerance,
+        s.breakdown_tolerance.unwrap_or(f64::NAN),
     ));
     m.push(Metric::compared(
         "breakdown pressure vs Haimson-Fairhurst",
@@ -235,7 +348,7 @@ pub fn run(
         "deg",
         f.angle_to_sigma_max_deg,
         0.0,
-        s.orientation_tolerance_deg,
+        s.orientation_tolerance_deg.unwrap_or(f64::NAN),
     ));
     m.push(Metric::info(
         "fracture length (tip to tip)",
@@ -440,25 +553,25 @@ pub(crate) fn hydrofrac_checks(c: &mut Check, path: &str, s: &Hydrofrac) {
         s.sigma_min_pa > 0.0 && s.sigma_min_pa <= s.sigma_max_pa,
         "(0, sigma_max_pa] Pa",
     );
-    let mut hp = hfdem_hydro::HydroParams::new(s.fluid.clone());
-    hp.borehole = Some(hfdem_hydro::Borehole {
-        centre_m: DVec2::ZERO,
-        loading: s.injection.clone(),
-    });
-    if let Err(msg) = hp.validate() {
-        if msg.starts_with("borehole") {
-            c.error(
-                format!("{path}.injection"),
-                msg.clone(),
-                "see the message".into(),
-            );
+    if let Some(loading) = &s.injection {
+        let mut hp = hfdem_hydro::HydroParams::new(s.fluid.clone());
+        hp.borehole = Some(hfdem_hydro::Borehole {
+            centre_m: DVec2::ZERO,
+            loading: loading.clone(),
+        });
+        if let Err(msg) = hp.validate() {
+            if msg.starts_with("borehole") {
+                c.error(
+                    format!("{path}.injection"),
+                    msg.clone(),
+                    "see the message".into(),
+                );
+            }
         }
     }
-    c.positive(
-        &format!("{path}.max_injection_time_s"),
-        s.max_injection_time_s,
-        " s",
-    );
+    if let Some(t) = s.max_injection_time_s {
+        c.positive(&format!("{path}.max_injection_time_s"), t, " s");
+    }
     c.range(
         &format!("{path}.stop_pressure_drop"),
         s.stop_pressure_drop,
@@ -509,26 +622,36 @@ pub(crate) fn hydrofrac_checks(c: &mut Check, path: &str, s: &Hydrofrac) {
             );
         }
     }
-    c.range(
-        &format!("{path}.poisson_ratio"),
-        s.poisson_ratio,
-        (0.0..0.5).contains(&s.poisson_ratio),
-        "[0, 0.5)",
-    );
-    c.range(
-        &format!("{path}.biot_coefficient"),
-        s.biot_coefficient,
-        (0.0..=1.0).contains(&s.biot_coefficient),
-        "[0, 1]",
-    );
-    c.positive(
-        &format!("{path}.breakdown_tolerance"),
-        s.breakdown_tolerance,
-        "",
-    );
-    c.positive(
-        &format!("{path}.orientation_tolerance_deg"),
-        s.orientation_tolerance_deg,
-        " deg",
-    );
+    if let Some(nu) = s.poisson_ratio {
+        c.range(
+            &format!("{path}.poisson_ratio"),
+            nu,
+            (0.0..0.5).contains(&nu),
+            "[0, 0.5)",
+        );
+    }
+    if let Some(alpha) = s.biot_coefficient {
+        c.range(
+            &format!("{path}.biot_coefficient"),
+            alpha,
+            (0.0..=1.0).contains(&alpha),
+            "[0, 1]",
+        );
+    }
+    if let Some(tol) = s.breakdown_tolerance {
+        c.range(
+            &format!("{path}.breakdown_tolerance"),
+            tol,
+            tol > 0.0 && tol <= 1.0,
+            "(0, 1]",
+        );
+    }
+    if let Some(tol) = s.orientation_tolerance_deg {
+        c.range(
+            &format!("{path}.orientation_tolerance_deg"),
+            tol,
+            tol > 0.0 && tol <= 90.0,
+            "(0, 90] deg",
+        );
+    }
 }

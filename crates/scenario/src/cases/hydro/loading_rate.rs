@@ -7,9 +7,10 @@
 //! strength of Kipp, Grady & Chen (1980), `sigma_f = [9 pi E K_Ic^2 eps_dot / (16 N^2 c)]^(1/3)`,
 //! `c = sqrt(E / rho)`, `N = 1.12` (N is not yet checked against the paper, `docs/physics.md#hydraulic-cases`; it enters as N^(-2/3) only).
 
-use super::hydrofrac::breakdown_references;
+use super::hydrofrac::hubbert_willis;
 use super::hydrofrac::hydrofrac_checks;
 use super::hydrofrac::Hydrofrac;
+use super::hydrofrac::{refused, Field};
 use super::sweeps::{outcome, prepare, run_points};
 use crate::cases::{Case, CaseContext};
 use crate::error::ScenarioError;
@@ -22,7 +23,8 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct HydrofracLoadingRate {
-    /// The case each rate runs (its injection replaced by a ramp).
+    /// The case each rate runs with a ramp of its own (`injection`, `max_injection_time_s`, the
+    /// tolerances, `poisson_ratio` and `biot_coefficient` are refused here).
     pub base: Hydrofrac,
     /// Strain rates, 1/s (each > 0).
     pub strain_rates_1_s: Vec<f64>,
@@ -45,6 +47,20 @@ impl Case for HydrofracLoadingRate {
     fn validate(&self, sc: &Scenario, c: &mut Check) {
         super::sweeps::unrecorded_points(sc, &self.base, Self::KIND, c);
         hydrofrac_checks(c, "setup.base", &self.base);
+        refused(
+            c,
+            "setup.base",
+            &self.base,
+            Self::KIND,
+            &[
+                (Field::Injection, "each rate's ramp replaces it: set setup.ramp_start_pa and setup.strain_rates_1_s"),
+                (Field::MaxInjectionTime, "each ramp runs to 5 x the Kirsch pressure at the most"),
+                (Field::BreakdownTolerance, "it judges the initiation pressures"),
+                (Field::OrientationTolerance, "it stops each ramp at the first cracks"),
+                (Field::PoissonRatio, "it compares with Kirsch and Kipp et al., not Haimson-Fairhurst"),
+                (Field::BiotCoefficient, "it compares with Kirsch and Kipp et al., not Haimson-Fairhurst"),
+            ],
+        );
         if self.strain_rates_1_s.is_empty() {
             c.error(
                 "setup.strain_rates_1_s".into(),
@@ -87,18 +103,18 @@ pub fn run_loading_rate(
     ctx: &mut CaseContext,
 ) -> Result<CaseOutcome, ScenarioError> {
     let (base, t) = prepare(sc, &s.base, ctx)?;
-    let (kirsch, _) = breakdown_references(&base, t);
+    let kirsch = hubbert_willis(&base, t);
     let mut cases = Vec::new();
     for &rate in &s.strain_rates_1_s {
         let mut h = base.clone();
         let dpdt = s.young_modulus_pa * rate;
-        h.injection = BoreholeLoading::Ramp {
+        h.injection = Some(BoreholeLoading::Ramp {
             start_pa: s.ramp_start_pa,
             rate_pa_s: dpdt,
-        };
+        });
         // time to ramp to 5 x the Kirsch value at the most
         h.max_injection_time_s =
-            (5.0 * kirsch.max(s.ramp_start_pa) - s.ramp_start_pa).max(0.0) / dpdt;
+            Some((5.0 * kirsch.max(s.ramp_start_pa) - s.ramp_start_pa).max(0.0) / dpdt);
         cases.push((h, Some(20)));
     }
     let points = run_points(sc, &cases, ctx)?;

@@ -164,6 +164,11 @@ pub fn inject(
     stop_after_cracks: Option<usize>,
     ctx: &mut CaseContext,
 ) -> Result<Injection, ScenarioError> {
+    let (Some(loading), Some(max_time_s)) = (s.injection.clone(), s.max_injection_time_s) else {
+        return Err(ScenarioError::Setup(
+            "inject: the hydrofrac needs injection and max_injection_time_s".into(),
+        ));
+    };
     let rock = &s.rock;
     let seed = s.specimen.seeds[0];
     let g = genesis_for(&s.specimen, seed);
@@ -186,7 +191,7 @@ pub fn inject(
     hp.boundaries = Boundaries::sealed();
     hp.borehole = Some(Borehole {
         centre_m: centre,
-        loading: s.injection.clone(),
+        loading,
     });
     let hydro = stages.add(PoreNetwork::new(hp));
     let mut pipe = build(sc, state, stages, ctx)?;
@@ -255,7 +260,7 @@ pub fn inject(
         if p > peak.0 {
             peak = (p, t);
         }
-        ctx.progress((t / s.max_injection_time_s).min(1.0));
+        ctx.progress((t / max_time_s).min(1.0));
         let tip = new
             .iter()
             .map(|c| (c.location_m - centre).length())
@@ -282,8 +287,8 @@ pub fn inject(
             stop_reason = format!("{} cracks formed", new.len());
             break;
         }
-        if t >= s.max_injection_time_s {
-            stop_reason = format!("the injection time limit ({} s)", s.max_injection_time_s);
+        if t >= max_time_s {
+            stop_reason = format!("the injection time limit ({max_time_s} s)");
             break;
         }
     }

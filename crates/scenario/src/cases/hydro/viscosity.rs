@@ -1,9 +1,10 @@
 //! `hydrofrac-viscosity`: the study's viscosity x aperture sweep of `hydrofrac`, every point a
 //! whole injection run in parallel (`super::sweeps`).
 
-use super::hydrofrac::breakdown_references;
 use super::hydrofrac::hydrofrac_checks;
 use super::hydrofrac::Hydrofrac;
+use super::hydrofrac::{haimson_fairhurst, hubbert_willis};
+use super::hydrofrac::{refused, required, Field};
 use super::sweeps::{outcome, prepare, run_points};
 use crate::cases::{Case, CaseContext};
 use crate::error::ScenarioError;
@@ -15,7 +16,8 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct HydrofracViscosity {
-    /// The case each point runs (its fluid viscosity and aperture replaced).
+    /// The case each point runs (`fluid.viscosity_pa_s` and `fluid.initial_aperture_m` are
+    /// replaced by each point's and refused here, as is `breakdown_tolerance` and `orientation_tolerance_deg`).
     pub base: Hydrofrac,
     /// Viscosities, Pa s (each > 0).
     pub viscosities_pa_s: Vec<f64>,
@@ -32,6 +34,46 @@ impl Case for HydrofracViscosity {
     fn validate(&self, sc: &Scenario, c: &mut Check) {
         super::sweeps::unrecorded_points(sc, &self.base, Self::KIND, c);
         hydrofrac_checks(c, "setup.base", &self.base);
+        required(
+            c,
+            "setup.base",
+            &self.base,
+            &[
+                Field::Injection,
+                Field::MaxInjectionTime,
+                Field::PoissonRatio,
+                Field::BiotCoefficient,
+            ],
+        );
+        refused(
+            c,
+            "setup.base",
+            &self.base,
+            Self::KIND,
+            &[
+                (
+                    Field::BreakdownTolerance,
+                    "it reports the breakdown pressures, not judged",
+                ),
+                (
+                    Field::OrientationTolerance,
+                    "it reports the angles, not judged",
+                ),
+            ],
+        );
+        let defaults = hfdem_hydro::FluidParams::default();
+        if self.base.fluid.viscosity_pa_s != defaults.viscosity_pa_s {
+            c.unused(
+                "setup.base.fluid.viscosity_pa_s",
+                format!("setup.base.fluid.viscosity_pa_s: the {} case replaces it by each of setup.viscosities_pa_s; remove it", Self::KIND),
+            );
+        }
+        if self.base.fluid.initial_aperture_m != defaults.initial_aperture_m {
+            c.unused(
+                "setup.base.fluid.initial_aperture_m",
+                format!("setup.base.fluid.initial_aperture_m: the {} case replaces it by each of setup.apertures_m; remove it", Self::KIND),
+            );
+        }
         if self.viscosities_pa_s.is_empty() || self.apertures_m.is_empty() {
             c.error(
                 "setup.viscosities_pa_s".into(),
@@ -83,7 +125,7 @@ pub fn run_viscosity(
     }
     let points = run_points(sc, &cases, ctx)?;
     let mut out = outcome(&points);
-    let (hw, hf) = breakdown_references(&base, t);
+    let (hw, hf) = (hubbert_willis(&base, t), haimson_fairhurst(&base, t));
     out.metrics.push(Metric::info(
         "T (direct tension, same rock)",
         "MPa",

@@ -36,9 +36,13 @@ pub struct Ucs {
     /// Also pull each specimen apart (`direct-tension` with the grips below) and report
     /// `UCS / sigma_t`.
     pub with_tension: bool,
-    /// Grip depth of that tension test, largest radii (> 0).
+    /// Grip depth of that tension test, largest radii (> 0; default 3). Refused with
+    /// `with_tension: false` unless left at its default (no tension test reads it).
+    #[serde(default = "default_grip_depth_radii")]
     pub grip_depth_radii: f64,
     /// The 2D parallel-bond range of `UCS / sigma_t` (`docs/physics.md#bonded-rock-lab-tests`: about 4-8), (low, high).
+    /// Default (4, 8); refused with `with_tension: false` unless left at its default.
+    #[serde(default = "default_ucs_over_tension_range")]
     pub ucs_over_tension_range: (f64, f64),
     /// Quasi-static check: the first seed is compressed again at this fraction of
     /// `strain_rate_1_s`, in (0, 1) (0: no check; default 0.5). Its UCS and E must agree with
@@ -49,6 +53,14 @@ pub struct Ucs {
     /// Relative tolerance of the quasi-static check, in (0, 1) (default 0.05).
     #[serde(default = "default_rate_check_tolerance")]
     pub rate_check_tolerance: f64,
+}
+
+fn default_ucs_over_tension_range() -> (f64, f64) {
+    (4.0, 8.0)
+}
+
+fn default_grip_depth_radii() -> f64 {
+    3.0
 }
 
 fn default_rate_check_fraction() -> f64 {
@@ -69,11 +81,31 @@ impl Case for Ucs {
         lab_checks(c, "setup", &self.rock, &self.specimen);
         c.positive("setup.strain_rate_1_s", self.strain_rate_1_s, " 1/s");
         c.positive("setup.grip_depth_radii", self.grip_depth_radii, "");
+        if !self.with_tension && self.grip_depth_radii != default_grip_depth_radii() {
+            c.unused(
+                "setup.grip_depth_radii",
+                "setup.grip_depth_radii: the ucs case runs no tension test with setup.with_tension false; remove it or set setup.with_tension=true".into(),
+            );
+        }
+        if !self.with_tension && self.ucs_over_tension_range != default_ucs_over_tension_range() {
+            c.unused(
+                "setup.ucs_over_tension_range",
+                "setup.ucs_over_tension_range: the ucs case measures no sigma_t with setup.with_tension false; remove it or set setup.with_tension=true".into(),
+            );
+        }
+        if self.rate_check_fraction == 0.0
+            && self.rate_check_tolerance != default_rate_check_tolerance()
+        {
+            c.unused(
+                "setup.rate_check_tolerance",
+                "setup.rate_check_tolerance: setup.rate_check_fraction 0 turns the quasi-static check off; remove it or set a fraction in (0, 1)".into(),
+            );
+        }
         let (a, b) = self.ucs_over_tension_range;
         c.range(
             "setup.ucs_over_tension_range",
             a,
-            a > 0.0 && b >= a,
+            a > 0.0 && b >= a && b.is_finite(),
             "0 < low <= high",
         );
         c.range(

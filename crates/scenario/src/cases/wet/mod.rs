@@ -26,8 +26,8 @@ pub(crate) fn default_fluid_density() -> f64 {
     1000.0
 }
 
-/// The fluid fields of the immersed cases: a finite density >= 0, and a sphere when the drag
-/// (a sphere's law) is on.
+/// The fluid fields of the immersed cases: a finite density >= 0, given only with the drag (the
+/// one model that reads it), and a sphere when the drag (a sphere's law) is on.
 pub(crate) fn fluid_checks(c: &mut Check, fluid_drag: bool, rho_f: f64, shape: ParticleShape) {
     c.range(
         "setup.fluid_density_kg_m3",
@@ -35,6 +35,12 @@ pub(crate) fn fluid_checks(c: &mut Check, fluid_drag: bool, rho_f: f64, shape: P
         rho_f >= 0.0,
         ">= 0 kg/m^3",
     );
+    if !fluid_drag && rho_f != default_fluid_density() {
+        c.unused(
+            "setup.fluid_density_kg_m3",
+            "setup.fluid_density_kg_m3: only the fluid drag reads it (the lubrication film has no inertia); remove it or set setup.fluid_drag=true".into(),
+        );
+    }
     if fluid_drag && shape != ParticleShape::Sphere {
         c.error(
             "setup.shape".into(),
