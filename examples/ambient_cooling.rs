@@ -26,7 +26,12 @@ pub struct Temperature {
     pub kelvin: Vec<f64>,
 }
 
-impl Resource for Temperature {}
+impl Resource for Temperature {
+    // the temperatures are part of the state's fingerprint
+    fn hash_bits(&self, h: &mut dyn std::hash::Hasher) {
+        hfdem::core::hash_f64s(h, &self.kelvin);
+    }
+}
 
 /// One temperature per particle: it follows the particles when some are removed
 /// (`State::retain_particles`), and the pipeline checks its length when it is built.

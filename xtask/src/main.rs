@@ -310,10 +310,10 @@ fn run(args: RunArgs) -> ExitCode {
     if let Some(r) = &args.record {
         println!("recording: {}", r.display());
     }
-    if summary.passed() {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::from(1)
+    // a run that judges nothing completed without a failure: exit 0, reported as NOT JUDGED
+    match summary.verdict() {
+        hfdem_scenario::Verdict::Fail => ExitCode::from(1),
+        _ => ExitCode::SUCCESS,
     }
 }
 
@@ -662,7 +662,7 @@ fn print_summary(s: &RunSummary) {
     println!(
         "fingerprint {}  result {}",
         s.fingerprint,
-        if s.passed() { "PASS" } else { "FAIL" }
+        s.verdict().label()
     );
 }
 

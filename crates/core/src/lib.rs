@@ -51,7 +51,9 @@ pub use bonds::{BondList, BondSpec, BOND_THICKNESS_M};
 pub use contacts::ContactList;
 pub use cracks::{Crack, CrackCountPoint, CrackCounts, CrackCursor, CrackKind, CrackLog};
 pub use events::EventSink;
-pub use fingerprint::{fingerprint, fingerprint_all};
+pub use fingerprint::{
+    fingerprint, fingerprint_all, hash_f64s, state_fingerprint, state_fingerprint_all,
+};
 pub use glam::DVec2;
 pub use ledger::{EnergyAccount, EnergyEntry, EnergyKind, EnergyLedger};
 pub use material::{series, Material, MaterialId};

@@ -103,7 +103,9 @@ mod tests {
     fn the_table_lists_each_field_with_its_writers_accumulators_and_readers() {
         #[derive(Debug, Clone)]
         struct Heat;
-        impl crate::Resource for Heat {}
+        impl crate::Resource for Heat {
+            fn hash_bits(&self, _: &mut dyn std::hash::Hasher) {}
+        }
         let heat = Field::Data(crate::DataId::of::<Heat>());
         let a = S(
             "a",

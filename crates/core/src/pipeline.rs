@@ -625,10 +625,14 @@ mod tests {
     fn data_fields_are_checked_by_type() {
         #[derive(Debug, Clone)]
         struct Heat;
-        impl crate::Resource for Heat {}
+        impl crate::Resource for Heat {
+            fn hash_bits(&self, _: &mut dyn std::hash::Hasher) {}
+        }
         #[derive(Debug, Clone)]
         struct Pore;
-        impl crate::Resource for Pore {}
+        impl crate::Resource for Pore {
+            fn hash_bits(&self, _: &mut dyn std::hash::Hasher) {}
+        }
         let heat = Field::Data(crate::DataId::of::<Heat>());
         let pore = Field::Data(crate::DataId::of::<Pore>());
         let mut s = State::default();
@@ -698,7 +702,11 @@ mod tests {
     fn per_particle_data_of_the_wrong_length_is_refused() {
         #[derive(Debug, Clone)]
         struct Spin(Vec<f64>);
-        impl crate::Resource for Spin {}
+        impl crate::Resource for Spin {
+            fn hash_bits(&self, h: &mut dyn std::hash::Hasher) {
+                crate::hash_f64s(h, &self.0);
+            }
+        }
         impl crate::ParticleData for Spin {
             fn len(&self) -> usize {
                 self.0.len()

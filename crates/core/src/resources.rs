@@ -19,7 +19,12 @@ use std::fmt;
 
 /// Data that can live in [`Resources`]: a plain type that can be cloned (a [`crate::State`] is
 /// cloned whole) and shared between the threads of a stage.
-pub trait Resource: Any + Send + Sync + Clone + fmt::Debug {}
+pub trait Resource: Any + Send + Sync + Clone + fmt::Debug {
+    /// Writes the bits of its values to `h` for the state's fingerprint
+    /// ([`crate::state_fingerprint`]): everything a rerun must reproduce (floats through
+    /// `to_bits`, e.g. with [`crate::hash_f64s`]).
+    fn hash_bits(&self, h: &mut dyn std::hash::Hasher);
+}
 
 /// A [`Resource`] holding one value per particle (LAMMPS's `fix property/atom`).
 pub trait ParticleData: Resource {
@@ -55,11 +60,15 @@ fn particle_ops<T: ParticleData>() -> ParticleOps {
 /// Object-safe face of a [`Resource`] (clone and downcast through a box).
 trait DynResource: Any + Send + Sync + fmt::Debug {
     fn clone_box(&self) -> Box<dyn DynResource>;
+    fn hash_dyn(&self, h: &mut dyn std::hash::Hasher);
 }
 
 impl<T: Resource> DynResource for T {
     fn clone_box(&self) -> Box<dyn DynResource> {
         Box::new(self.clone())
+    }
+    fn hash_dyn(&self, h: &mut dyn std::hash::Hasher) {
+        self.hash_bits(h)
     }
 }
 
@@ -157,6 +166,15 @@ impl fmt::Debug for Resources {
 }
 
 impl Resources {
+    /// Writes every resource's bits, in insertion order, each after its type name (the state
+    /// fingerprint's share).
+    pub fn hash_bits(&self, h: &mut dyn std::hash::Hasher) {
+        for s in &self.slots {
+            h.write(s.id.type_name().as_bytes());
+            s.value.hash_dyn(h);
+        }
+    }
+
     fn position(&self, id: TypeId) -> Option<usize> {
         self.slots.iter().position(|s| s.id.type_id == id)
     }
@@ -263,11 +281,19 @@ mod tests {
 
     #[derive(Debug, Clone, PartialEq)]
     struct Temperature(Vec<f64>);
-    impl Resource for Temperature {}
+    impl Resource for Temperature {
+        fn hash_bits(&self, h: &mut dyn std::hash::Hasher) {
+            crate::hash_f64s(h, &self.0);
+        }
+    }
 
     #[derive(Debug, Clone, PartialEq, Default)]
     struct Count(u32);
-    impl Resource for Count {}
+    impl Resource for Count {
+        fn hash_bits(&self, h: &mut dyn std::hash::Hasher) {
+            h.write_u32(self.0);
+        }
+    }
 
     #[test]
     fn typed_values_insert_get_replace_remove() {
@@ -294,7 +320,11 @@ mod tests {
 
     #[derive(Debug, Clone, PartialEq)]
     struct Charge(Vec<f64>);
-    impl Resource for Charge {}
+    impl Resource for Charge {
+        fn hash_bits(&self, h: &mut dyn std::hash::Hasher) {
+            crate::hash_f64s(h, &self.0);
+        }
+    }
     impl ParticleData for Charge {
         fn len(&self) -> usize {
             self.0.len()

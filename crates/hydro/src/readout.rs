@@ -89,16 +89,32 @@ pub struct HydroReadout {
 }
 
 impl HydroReadout {
-    /// Relative mass-balance error:
-    /// `(initial + injected + inflow - outflow - released - stored)` over all the fluid the run
-    /// handled, `initial + injected + inflow`.
-    pub fn mass_balance_error(&self) -> f64 {
-        let err = self.initial_stored_m3 + self.injected_m3 + self.inflow_m3
+    /// The fluid the ledger cannot account for,
+    /// `initial + injected + inflow - outflow - released - stored`, m^3 (0 for exact
+    /// conservation).
+    pub fn mass_balance_residual_m3(&self) -> f64 {
+        self.initial_stored_m3 + self.injected_m3 + self.inflow_m3
             - self.outflow_m3
             - self.released_m3
-            - self.stored_m3;
+            - self.stored_m3
+    }
+
+    /// Relative mass-balance error: [`Self::mass_balance_residual_m3`] over all the fluid the
+    /// run handled, `initial + injected + inflow`. In an injection the initial store dwarfs the
+    /// injected volume (about 1e3 times in the `hydrofrac` case), so judge
+    /// [`Self::mass_balance_error_over_injected`] there.
+    pub fn mass_balance_error(&self) -> f64 {
         let scale = (self.initial_stored_m3 + self.injected_m3.abs() + self.inflow_m3).max(1e-300);
-        err / scale
+        self.mass_balance_residual_m3() / scale
+    }
+
+    /// Mass-balance error over the injected volume alone (NaN before anything was injected):
+    /// the error that matters for the fluid an injection puts in.
+    pub fn mass_balance_error_over_injected(&self) -> f64 {
+        if self.injected_m3 == 0.0 {
+            return f64::NAN;
+        }
+        self.mass_balance_residual_m3() / self.injected_m3.abs()
     }
 }
 
@@ -117,4 +133,32 @@ pub struct PoreFluid {
     pub domain_volume_m3: Vec<f64>,
 }
 
-impl Resource for PoreFluid {}
+impl Resource for PoreFluid {
+    /// The domain pressures and volumes, and the ledger and step counters of the readout.
+    fn hash_bits(&self, h: &mut dyn std::hash::Hasher) {
+        use hfdem_core::hash_f64s;
+        hash_f64s(h, &self.domain_pressure_pa);
+        hash_f64s(h, &self.domain_volume_m3);
+        let r = &self.readout;
+        hash_f64s(
+            h,
+            &[
+                r.time_s,
+                r.borehole_pressure_pa.unwrap_or(f64::NAN),
+                r.injected_m3,
+                r.outflow_m3,
+                r.inflow_m3,
+                r.released_m3,
+                r.initial_stored_m3,
+                r.stored_m3,
+                r.max_pressure_pa,
+            ],
+        );
+        h.write_u64(r.step);
+        h.write_u64(r.domains as u64);
+        h.write_u64(r.rebuilds);
+        for n in r.steps_by_update {
+            h.write_u64(n);
+        }
+    }
+}

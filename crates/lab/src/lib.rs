@@ -19,7 +19,7 @@
 //!   peak strength, crack counts, fingerprint, crack CSV);
 //! - the measurements on the load curve: the elastic modulus and Poisson's ratio from the chord
 //!   between 25 % and 50 % of the peak ([`chord`]), the statistics over seeds ([`mean_std`]),
-//!   the least-squares line ([`fit_line`]) and the Mohr-Coulomb envelope ([`mohr_coulomb`]);
+//!   the least-squares line ([`fit_line`]) with its [`r_squared`] and the Mohr-Coulomb envelope ([`mohr_coulomb`]);
 //! - the measurements on the crack pattern and the stresses ([`measure`]): the crack cloud's
 //!   principal axis ([`crack_axis`]), extents along it ([`extent_along`]), the arms around a
 //!   borehole ([`arms`]), the tip speed ([`tip_speed`]), the per-particle stress tensors
@@ -52,7 +52,7 @@ pub use brazilian::{
 };
 pub use measure::{
     arms, chord, crack_axis, extent_along, fit_line, mean_std, mohr_coulomb, most_compressive,
-    particle_stresses, tip_speed,
+    particle_stresses, r_squared, tip_speed,
 };
 pub use procedures::{
     bonded_stages, compression, contact_energy_j, direct_tension, servo_speed_cap, specimen,

@@ -60,6 +60,15 @@ pub fn fit_line(x: &[f64], y: &[f64]) -> (f64, f64) {
     (my - b * mx, b)
 }
 
+/// Coefficient of determination `R^2 = 1 - SS_res / SS_tot` of the line `y = a + b x` on the
+/// points (1: every point on the line; NaN when all `y` are equal).
+pub fn r_squared(x: &[f64], y: &[f64], (a, b): (f64, f64)) -> f64 {
+    let my = y.iter().sum::<f64>() / y.len() as f64;
+    let ss_res: f64 = x.iter().zip(y).map(|(u, v)| (v - a - b * u).powi(2)).sum();
+    let ss_tot: f64 = y.iter().map(|v| (v - my).powi(2)).sum();
+    1.0 - ss_res / ss_tot
+}
+
 /// Mohr-Coulomb friction angle (degrees) and cohesion (Pa) from the fit `sigma_1 = c0 + q s3`.
 pub fn mohr_coulomb(c0: f64, q: f64) -> (f64, f64) {
     let sin_phi = (q - 1.0) / (q + 1.0);
@@ -196,6 +205,18 @@ pub fn most_compressive(t: [f64; 3]) -> (f64, DVec2) {
 mod tests {
     use super::*;
     use hfdem_core::CrackKind;
+
+    #[test]
+    fn r_squared_is_one_on_a_line_and_falls_with_scatter() {
+        let x = [1.0, 5.0, 10.0];
+        let y: Vec<f64> = x.iter().map(|v| 40.0 + 4.0 * v).collect();
+        let fit = fit_line(&x, &y);
+        assert!((r_squared(&x, &y, fit) - 1.0).abs() < 1e-12);
+        let y = [44.0, 70.0, 70.0];
+        let fit = fit_line(&x, &y);
+        let r2 = r_squared(&x, &y, fit);
+        assert!(r2 > 0.0 && r2 < 0.9, "{r2}");
+    }
 
     fn crack(x: f64, y: f64, t: f64) -> Crack {
         Crack {

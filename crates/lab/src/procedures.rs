@@ -8,7 +8,7 @@ use crate::measure::chord;
 use crate::rock::{rock_material, wall_material, Rock};
 use crate::{LabError, LabRun};
 use hfdem_bonds::{install_bonds_removing_loose, write_crack_csv, InstallOptions, ParallelBonds};
-use hfdem_core::{fingerprint, series, DVec2, Pipeline, StageList, State, BOND_THICKNESS_M};
+use hfdem_core::{series, state_fingerprint, DVec2, Pipeline, StageList, State, BOND_THICKNESS_M};
 use hfdem_particles::{Leapfrog, LinearContact, LinearContactParams};
 use hfdem_specimen::{
     load_or_generate, read_frame, AxisControl, FrameWalls, GenesisParams, LoadFrame, Packing,
@@ -157,7 +157,7 @@ impl TestResult {
         self.particles = state.particles.len();
         self.dt_s = state.clock.dt_s;
         self.dt_bound = state.clock.dt_bound.clone();
-        self.fingerprint = fingerprint(&state.particles);
+        self.fingerprint = state_fingerprint(state);
         let mut buf = Vec::new();
         write_crack_csv(&mut buf, state.cracks.all()).expect("writing to memory");
         self.cracks_csv = String::from_utf8(buf).expect("utf-8");

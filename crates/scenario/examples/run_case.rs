@@ -53,11 +53,11 @@ fn main() -> ExitCode {
         summary.fingerprint
     );
     print!("{}", summary.table());
-    if summary.passed() {
-        println!("result PASS");
-        ExitCode::SUCCESS
-    } else {
-        println!("result FAIL");
+    let verdict = summary.verdict();
+    println!("result {}", verdict.label());
+    if verdict == hfdem_scenario::Verdict::Fail {
         ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
     }
 }

@@ -33,7 +33,7 @@ pub use error::{Origin, ScenarioError};
 pub use format::{FieldError, Ladder, Scenario, Setup, TopLevel};
 pub use report::{
     CaseOutcome, ConvergenceReport, CurveStyle, Figure, FigureCurve, LevelRun, Metric, Order,
-    RunSummary, Series,
+    RunSummary, Series, Verdict,
 };
 
 use std::path::{Path, PathBuf};
@@ -296,6 +296,7 @@ pub fn run_with(
         dt_s: outcome.dt_s,
         dt_bound: outcome.dt_bound,
         fingerprint: outcome.fingerprint,
+        verdict: report::Verdict::of(&outcome.metrics),
         metrics: outcome.metrics,
         series: outcome.series,
         figures: outcome.figures,

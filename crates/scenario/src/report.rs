@@ -402,6 +402,41 @@ pub fn csv_field(s: &str) -> String {
     }
 }
 
+/// What a run's judged metrics say.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Verdict {
+    /// At least one metric was judged and every judged metric passed.
+    Pass,
+    /// A judged metric failed.
+    Fail,
+    /// No metric was judged (every metric is shown only): the run says nothing about passing.
+    NotJudged,
+}
+
+impl Verdict {
+    /// The verdict of `metrics`: `Fail` if any judged metric failed, `NotJudged` if none was
+    /// judged, else `Pass`.
+    pub fn of(metrics: &[Metric]) -> Self {
+        if metrics.iter().any(|m| m.pass == Some(false)) {
+            Verdict::Fail
+        } else if metrics.iter().any(|m| m.pass.is_some()) {
+            Verdict::Pass
+        } else {
+            Verdict::NotJudged
+        }
+    }
+
+    /// `PASS`, `FAIL` or `NOT JUDGED`, as the command line prints it.
+    pub fn label(self) -> &'static str {
+        match self {
+            Verdict::Pass => "PASS",
+            Verdict::Fail => "FAIL",
+            Verdict::NotJudged => "NOT JUDGED",
+        }
+    }
+}
+
 /// The `summary.json` of a run.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RunSummary {
@@ -425,6 +460,8 @@ pub struct RunSummary {
     pub fingerprint: String,
     /// Metrics.
     pub metrics: Vec<Metric>,
+    /// [`Verdict::of`] the metrics when the run ended.
+    pub verdict: Verdict,
     /// The case's time series (not in `summary.json`: each goes to its own CSV file).
     #[serde(skip)]
     pub series: Vec<Series>,
@@ -441,9 +478,15 @@ pub struct RunSummary {
 }
 
 impl RunSummary {
-    /// True when every metric with a tolerance passes.
+    /// The verdict of the metrics.
+    pub fn verdict(&self) -> Verdict {
+        Verdict::of(&self.metrics)
+    }
+
+    /// True when at least one metric was judged and every judged metric passed (a run that
+    /// judges nothing has not passed: [`Verdict::NotJudged`]).
     pub fn passed(&self) -> bool {
-        self.metrics.iter().all(|m| m.pass != Some(false))
+        self.verdict() == Verdict::Pass
     }
 
     /// The metrics as an aligned text table.
@@ -745,6 +788,115 @@ impl ConvergenceReport {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn checked_is_relative_and_absolute_for_a_zero_reference() {
+        let m = Metric::checked("x", "-", 1.05, 1.0, 0.1);
+        assert!((m.rel_error.unwrap() - 0.05).abs() < 1e-12);
+        assert_eq!(m.pass, Some(true));
+        let m = Metric::checked("x", "-", -1.2, -1.0, 0.1);
+        assert!((m.rel_error.unwrap() - 0.2).abs() < 1e-12);
+        assert_eq!(m.pass, Some(false));
+        // a zero reference: the value itself is the error
+        let m = Metric::checked("drift", "-", -3e-13, 0.0, 1e-12);
+        assert_eq!(m.rel_error, Some(3e-13));
+        assert_eq!(m.pass, Some(true));
+        let m = Metric::checked("drift", "-", 2e-12, 0.0, 1e-12);
+        assert_eq!(m.pass, Some(false));
+        // the tolerance is inclusive
+        assert_eq!(Metric::checked("x", "-", 1.5, 1.0, 0.5).pass, Some(true));
+    }
+
+    #[test]
+    fn a_non_finite_value_or_tolerance_fails() {
+        for v in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let m = Metric::checked("x", "-", v, 1.0, 1e9);
+            assert_eq!(m.pass, Some(false), "{v}");
+            assert_eq!(m.rel_error, Some(f64::INFINITY));
+            let m = Metric::checked("x", "-", v, 0.0, 1e9);
+            assert_eq!(m.pass, Some(false), "{v} against 0");
+        }
+        // a missing tolerance given as NaN judges nothing as passed
+        assert_eq!(
+            Metric::checked("x", "-", 1.0, 1.0, f64::NAN).pass,
+            Some(false)
+        );
+    }
+
+    #[test]
+    fn compared_and_info_are_not_judged() {
+        let m = Metric::compared("x", "-", 5.0, 1.0);
+        assert_eq!((m.tolerance, m.pass), (None, None));
+        assert_eq!(m.rel_error, Some(4.0));
+        let m = Metric::info("x", "-", f64::NAN);
+        assert_eq!((m.reference, m.rel_error, m.pass), (None, None, None));
+    }
+
+    #[test]
+    fn in_range_passes_inside_and_on_the_bounds_only() {
+        let r = (4.0, 8.0);
+        for (v, pass) in [
+            (4.0, true),
+            (6.0, true),
+            (8.0, true),
+            (3.99, false),
+            (8.01, false),
+        ] {
+            assert_eq!(Metric::in_range("x", "-", v, r).pass, Some(pass), "{v}");
+        }
+        assert_eq!(Metric::in_range("x", "-", f64::NAN, r).pass, Some(false));
+        let m = Metric::in_range("x", "-", 6.0, r);
+        assert_eq!((m.reference, m.tolerance), (Some(6.0), Some(2.0 / 6.0)));
+    }
+
+    fn summary(metrics: Vec<Metric>) -> RunSummary {
+        RunSummary {
+            case: "t".into(),
+            wall_s: 0.0,
+            steps: 0,
+            sim_time_s: 0.0,
+            particles: 0,
+            threads: 1,
+            dt_s: 0.0,
+            dt_bound: String::new(),
+            fingerprint: String::new(),
+            verdict: Verdict::of(&metrics),
+            metrics,
+            series: vec![],
+            figures: vec![],
+            files: vec![],
+            maps: vec![],
+        }
+    }
+
+    #[test]
+    fn a_run_passes_only_when_something_was_judged_and_nothing_failed() {
+        let ok = Metric::checked("a", "-", 1.0, 1.0, 0.1);
+        let bad = Metric::checked("b", "-", 2.0, 1.0, 0.1);
+        let shown = Metric::compared("c", "-", 2.0, 1.0);
+        let info = Metric::info("d", "-", 2.0);
+        assert_eq!(summary(vec![]).verdict(), Verdict::NotJudged);
+        assert_eq!(
+            summary(vec![shown.clone(), info.clone()]).verdict(),
+            Verdict::NotJudged
+        );
+        assert!(!summary(vec![shown.clone(), info.clone()]).passed());
+        assert_eq!(
+            summary(vec![ok.clone(), shown.clone()]).verdict(),
+            Verdict::Pass
+        );
+        assert!(summary(vec![ok.clone(), info]).passed());
+        assert_eq!(
+            summary(vec![ok, bad.clone(), shown]).verdict(),
+            Verdict::Fail
+        );
+        assert_eq!(summary(vec![bad]).verdict(), Verdict::Fail);
+        assert_eq!(Verdict::NotJudged.label(), "NOT JUDGED");
+        assert_eq!(
+            serde_json::to_value(Verdict::NotJudged).unwrap(),
+            serde_json::json!("not_judged")
+        );
+    }
 
     #[test]
     fn subsample_keeps_the_ends() {

@@ -11,7 +11,7 @@ use crate::error::ScenarioError;
 use crate::format::{Check, Scenario, TopLevel};
 use crate::report::{CaseOutcome, Metric};
 use hfdem_core::ParticleShape;
-use hfdem_core::{cross, fingerprint, DVec2, ParticleSpec};
+use hfdem_core::{cross, state_fingerprint, DVec2, ParticleSpec};
 use hfdem_particles::{DAMPING, FRICTION};
 use serde::{Deserialize, Serialize};
 
@@ -153,7 +153,7 @@ pub fn run(
     let dp = (state.linear_momentum() - p0).length() / p_scale;
     let dl = (state.angular_momentum() - l0).abs() / l_scale;
     let ke1 = state.kinetic_energy_j();
-    let led = state.ledger;
+    let led = state.ledger.clone();
     let balance = (ke0 - ke1 - led.value(DAMPING) - led.value(FRICTION)) / ke0;
     let out = CaseOutcome {
         steps: state.clock.step,
@@ -161,7 +161,7 @@ pub fn run(
         particles: 2,
         dt_s: state.clock.dt_s,
         dt_bound: state.clock.dt_bound.clone(),
-        fingerprint: fingerprint(&state.particles),
+        fingerprint: state_fingerprint(&state),
         metrics: vec![
             Metric::checked(
                 "linear momentum change / sum m|v|",

@@ -4,8 +4,11 @@
 //! stopping rule (each `check_every` = 200 steps), logarithmic axis.
 //!
 //! Metrics: packing fraction in a window clear of the walls and the free surface, the mean
-//! coordination number of non-rattlers (particles with at least 2 contacts, walls counted), and
-//! the residual kinetic energy per particle relative to `m g R`.
+//! coordination number of non-rattlers (particles with at least 2 contacts, walls counted), the
+//! force balance of the settled bed (the walls' reaction along gravity, averaged over
+//! `balance_window_s` after the settling, over the bed's weight: 1 for a bed at rest; the stop
+//! rule does not force it) and, shown, the residual kinetic energy
+//! per particle relative to `m g R` (the stop rule's quantity).
 //!
 //! References (ranges, for 2D polydisperse frictional disk packings):
 //! - packing fraction: random close packing of 2D bi/polydisperse disks about 0.84 (O'Hern, Silbert,
@@ -21,7 +24,7 @@ use crate::error::ScenarioError;
 use crate::format::{Check, Scenario, TopLevel};
 use crate::report::{CaseOutcome, Metric, Series, MAX_SERIES_POINTS};
 use hfdem_core::ParticleShape;
-use hfdem_core::{fingerprint, DVec2, ParticleSpec, State, Wall};
+use hfdem_core::{state_fingerprint, DVec2, ParticleSpec, State, Wall};
 use rand::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
 
@@ -48,6 +51,12 @@ pub struct GravityPacking {
     pub packing_fraction_range: (f64, f64),
     /// Literature range of the mean coordination number of non-rattlers, (low, high).
     pub coordination_range: (f64, f64),
+    /// After the settling, the walls' reactions are averaged over this further time, s (> 0): a
+    /// bed at rest carries its weight on them on average (the instantaneous reaction swings with
+    /// the residual vibration of the stiff contacts).
+    pub balance_window_s: f64,
+    /// Largest relative error of that average against the bed's weight, in (0, 1).
+    pub force_balance_tolerance: f64,
 }
 
 impl Case for GravityPacking {
@@ -94,6 +103,13 @@ impl Case for GravityPacking {
             a,
             a > 0.0 && b >= a,
             "0 < low <= high",
+        );
+        c.positive("setup.balance_window_s", self.balance_window_s, " s");
+        c.range(
+            "setup.force_balance_tolerance",
+            self.force_balance_tolerance,
+            self.force_balance_tolerance > 0.0 && self.force_balance_tolerance < 1.0,
+            "(0, 1)",
         );
         c.range(
             "gravity_m_s2",
@@ -196,6 +212,20 @@ pub fn run(
         }
     }
     let ke_ratio = state.kinetic_energy_j() / ke_scale;
+    // a bed at rest carries its weight on the walls: the walls' reactions along gravity,
+    // averaged over a further window, over the weight (the stop rule bounds the kinetic energy,
+    // not the forces; Newton's second law for the whole bed makes the average the weight minus
+    // the bed's momentum change over the window)
+    let weight = state.particles.mass.iter().sum::<f64>() * g;
+    let settled_s = state.clock.time_s;
+    let (mut impulse, t0) = (0.0, settled_s);
+    while state.clock.time_s - t0 < s.balance_window_s {
+        pipe.run_steps(&mut state, 1)
+            .map_err(crate::cases::pipeline_error)?;
+        let carried: f64 = state.walls.list.iter().map(|w| w.reaction_n.dot(-up)).sum();
+        impulse += carried * state.clock.dt_s;
+    }
+    let carried = impulse / (state.clock.time_s - t0);
     let walls: Vec<(DVec2, DVec2)> = state.walls.list.iter().map(|w| w.feature(0)).collect();
     let (phi, z_all, z_nr, rattlers) = measure(&state, &walls, width, up, s.max_radius_m);
     Ok(CaseOutcome {
@@ -204,7 +234,7 @@ pub fn run(
         particles: state.particles.len(),
         dt_s: state.clock.dt_s,
         dt_bound: state.clock.dt_bound.clone(),
-        fingerprint: fingerprint(&state.particles),
+        fingerprint: state_fingerprint(&state),
         metrics: vec![
             Metric::in_range(
                 "packing fraction (bulk window)",
@@ -221,13 +251,15 @@ pub fn run(
             Metric::info("mean coordination (all particles)", "-", z_all),
             Metric::info("rattler fraction (< 2 contacts)", "-", rattlers),
             Metric::checked(
-                "residual kinetic energy / (N m g R)",
+                "mean wall reaction along gravity / weight of the bed",
                 "-",
-                ke_ratio,
-                0.0,
-                s.rest_energy_ratio,
+                carried / weight,
+                1.0,
+                s.force_balance_tolerance,
             ),
-            Metric::info("settling time", "s", state.clock.time_s),
+            // the stop rule ends the settling once this falls below rest_energy_ratio: shown
+            Metric::info("residual kinetic energy / (N m g R)", "-", ke_ratio),
+            Metric::info("settling time", "s", settled_s),
         ],
         series: vec![Series::new(
             "kinetic-energy",

@@ -19,7 +19,7 @@ use crate::error::ScenarioError;
 use crate::format::{Check, ContactSettings, Scenario, TopLevel};
 use crate::report::{CaseOutcome, Metric, Series, MAX_SERIES_POINTS};
 use hfdem_core::ParticleShape;
-use hfdem_core::{fingerprint_all, ParticleSpec, Particles, Wall};
+use hfdem_core::{state_fingerprint_all, ParticleSpec, State, Wall};
 use serde::{Deserialize, Serialize};
 
 /// `restitution-dry` parameters.
@@ -93,7 +93,7 @@ pub fn run(
     ctx: &mut CaseContext,
 ) -> Result<CaseOutcome, ScenarioError> {
     let mut out = CaseOutcome::default();
-    let mut finals: Vec<Particles> = vec![];
+    let mut finals: Vec<State> = vec![];
     for (k, &beta) in s.damping_ratios.iter().enumerate() {
         let mut sc_b = sc.clone();
         sc_b.contact.damping_ratio = beta;
@@ -108,7 +108,7 @@ pub fn run(
         ));
         ctx.progress((k + 1) as f64 / s.damping_ratios.len() as f64);
     }
-    out.fingerprint = fingerprint_all(finals.iter());
+    out.fingerprint = state_fingerprint_all(finals.iter());
     out.particles = 1;
     Ok(out)
 }
@@ -117,7 +117,7 @@ fn drop_once(
     sc: &Scenario,
     s: &RestitutionDry,
     out: &mut CaseOutcome,
-    finals: &mut Vec<Particles>,
+    finals: &mut Vec<State>,
     ctx: &mut CaseContext,
 ) -> Result<f64, ScenarioError> {
     let g = sc.gravity_m_s2.length();
@@ -185,7 +185,7 @@ fn drop_once(
             out.sim_time_s += state.clock.time_s;
             out.dt_s = state.clock.dt_s;
             out.dt_bound = state.clock.dt_bound.clone();
-            finals.push(state.particles.clone());
+            finals.push(state.clone());
             let u_in = last_free_in
                 .ok_or_else(|| ScenarioError::Setup("the particle started in contact".into()))?;
             return Ok(if uk > 0.0 { u_out / -u_in } else { 0.0 });

@@ -19,7 +19,7 @@ use crate::error::ScenarioError;
 use crate::format::{Check, Scenario, TopLevel};
 use crate::report::{CaseOutcome, Metric, Series, MAX_SERIES_POINTS};
 use hfdem_core::ParticleShape;
-use hfdem_core::{fingerprint, spin_cross, DVec2, ParticleSpec, Wall};
+use hfdem_core::{spin_cross, state_fingerprint, DVec2, ParticleSpec, Wall};
 use serde::{Deserialize, Serialize};
 
 /// `rough-wall-slide` parameters.
@@ -182,7 +182,7 @@ pub fn run(
         particles: 1,
         dt_s: state.clock.dt_s,
         dt_bound: state.clock.dt_bound.clone(),
-        fingerprint: fingerprint(&state.particles),
+        fingerprint: state_fingerprint(&state),
         metrics: vec![
             Metric::checked(
                 "sliding acceleration",

@@ -15,7 +15,7 @@ use crate::format::{Check, Scenario, TopLevel};
 use crate::report::{CaseOutcome, CurveStyle, Figure, Metric};
 use hfdem_bonds::{install_bonds, specimen::HexBlock, InstallOptions};
 use hfdem_core::{
-    fingerprint, DVec2, Pipeline, StageList, State, TimeStepControl, BOND_THICKNESS_M,
+    state_fingerprint_all, DVec2, Pipeline, StageList, State, TimeStepControl, BOND_THICKNESS_M,
 };
 use hfdem_hydro::{
     Boundaries, Boundary, FluidParams, FluidUpdate, HydroParams, HydroReadout, PoreNetwork,
@@ -251,9 +251,9 @@ pub fn run(
     let size = sp.packing.box_size_m;
     let mut out = CaseOutcome {
         particles: sp.state.particles.len(),
-        fingerprint: fingerprint(&sp.state.particles),
         ..Default::default()
     };
+    let mut finals = Vec::new();
     let mut fig = Figure::new(
         "permeability",
         "network permeability of the bonded specimen against the initial aperture",
@@ -271,6 +271,7 @@ pub fn run(
             ..s.fluid.clone()
         };
         let (net, r, q) = steady_flow(&mut state, fluid, s.pressure_difference_pa)?;
+        finals.push(state.clone());
         let perm = q * s.fluid.viscosity_pa_s * size.x
             / (size.y * BOND_THICKNESS_M * s.pressure_difference_pa);
         out.metrics
@@ -280,10 +281,12 @@ pub fn run(
             "m^3/s",
             q,
         ));
+        // over the fluid that passed through (the store is a few mm^3; the flow over the
+        // 1e9 s steps is far more)
         out.metrics.push(Metric::checked(
-            format!("mass balance error (w0 = {w0:e} m)"),
+            format!("mass balance error over the inflow (w0 = {w0:e} m)"),
             "-",
-            r.mass_balance_error(),
+            r.mass_balance_residual_m3() / r.inflow_m3.abs().max(f64::MIN_POSITIVE),
             0.0,
             s.mass_tolerance,
         ));
@@ -361,6 +364,8 @@ pub fn run(
             .collect(),
     );
     out.figures.push(fig);
+    finals.push(hex);
+    out.fingerprint = state_fingerprint_all(finals.iter());
     ctx.progress(1.0);
     Ok(out)
 }

@@ -234,6 +234,10 @@ pub struct FractureFigures {
     pub final_over_peak: f64,
 }
 
+/// Largest mass-balance error over the injected volume: round-off of the pressure solves
+/// accumulated over the run (measured 2e-10 on the default case).
+pub const MASS_BALANCE_TOLERANCE: f64 = 1e-9;
+
 /// A domain counts as filled with the injected fluid when at least this fraction of its fluid
 /// came in through the borehole.
 pub const WET_FRACTION: f64 = 0.5;
@@ -383,22 +387,26 @@ pub fn run(
         "-",
         f.pressure_drop,
     ));
-    m.push(Metric::checked(
-        "fluid mass balance error (relative)",
-        "-",
-        inj.readout.mass_balance_error(),
-        0.0,
-        1e-9,
-    ));
     let r = &inj.readout;
-    let abs_err = r.initial_stored_m3 + r.injected_m3 + r.inflow_m3
-        - r.outflow_m3
-        - r.released_m3
-        - r.stored_m3;
     m.push(Metric::info(
-        "fluid mass balance error over the injected volume alone",
+        "fluid mass balance error over all fluid handled",
         "-",
-        abs_err / r.injected_m3.abs().max(1e-300),
+        r.mass_balance_error(),
+    ));
+    m.push(Metric::checked(
+        "fluid mass balance error over the injected volume",
+        "-",
+        r.mass_balance_error_over_injected(),
+        0.0,
+        MASS_BALANCE_TOLERANCE,
+    ));
+    // the block is sealed: no fluid may leave it (a crack reaching the walls would release it)
+    m.push(Metric::checked(
+        "fluid released through the sealed boundary / injected",
+        "-",
+        r.released_m3 / r.injected_m3.abs().max(f64::MIN_POSITIVE),
+        0.0,
+        0.0,
     ));
     let [e, i, x] = inj.readout.steps_by_update;
     m.push(Metric::info("fluid steps explicit", "-", e as f64));

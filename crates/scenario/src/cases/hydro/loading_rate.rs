@@ -6,6 +6,11 @@
 //! with the quasi-static Kirsch value `3 sigma_min - sigma_max + T` and with the dynamic
 //! strength of Kipp, Grady & Chen (1980), `sigma_f = [9 pi E K_Ic^2 eps_dot / (16 N^2 c)]^(1/3)`,
 //! `c = sqrt(E / rho)`, `N = 1.12` (N is not yet checked against the paper, `docs/physics.md#hydraulic-cases`; it enters as N^(-2/3) only).
+//!
+//! Judged: the initiation at the quasi-static rates (up to `quasi_static_max_rate_1_s`) against
+//! Kirsch within `kirsch_tolerance`, and the ratio `P_i / Kirsch` at the study's rates up to
+//! `study_judged_max_rate_1_s` against the study's `P / study_kirsch_pa` within
+//! `study_ratio_tolerance`. Kipp et al. and the faster rates are shown.
 
 use super::hydrofrac::hubbert_willis;
 use super::hydrofrac::hydrofrac_checks;
@@ -36,6 +41,18 @@ pub struct HydrofracLoadingRate {
     pub fracture_toughness_pa_m05: f64,
     /// The study's initiation pressures `(rate, P)`, 1/s and Pa.
     pub reference_pressures: Vec<(f64, f64)>,
+    /// The study's quasi-static Kirsch value, Pa (> 0): its pressures are compared as ratios
+    /// `P / Kirsch` with ours (the two rocks' T differ).
+    pub study_kirsch_pa: f64,
+    /// The ratios are judged at the study's rates up to this one, 1/s (> 0); faster ones are shown.
+    pub study_judged_max_rate_1_s: f64,
+    /// Relative tolerance of our `P_i / Kirsch` against the study's, in (0, 1].
+    pub study_ratio_tolerance: f64,
+    /// Rates up to this one are quasi-static, 1/s (>= 0; 0: none): their initiation is judged
+    /// against Kirsch.
+    pub quasi_static_max_rate_1_s: f64,
+    /// Relative tolerance of the quasi-static initiation against Kirsch, in (0, 1].
+    pub kirsch_tolerance: f64,
 }
 
 impl Case for HydrofracLoadingRate {
@@ -83,6 +100,40 @@ impl Case for HydrofracLoadingRate {
             self.fracture_toughness_pa_m05,
             " Pa m^0.5",
         );
+        c.positive("setup.study_kirsch_pa", self.study_kirsch_pa, " Pa");
+        c.positive(
+            "setup.study_judged_max_rate_1_s",
+            self.study_judged_max_rate_1_s,
+            " 1/s",
+        );
+        for (path, tol) in [
+            ("setup.study_ratio_tolerance", self.study_ratio_tolerance),
+            ("setup.kirsch_tolerance", self.kirsch_tolerance),
+        ] {
+            c.range(path, tol, tol > 0.0 && tol <= 1.0, "(0, 1]");
+        }
+        c.range(
+            "setup.quasi_static_max_rate_1_s",
+            self.quasi_static_max_rate_1_s,
+            self.quasi_static_max_rate_1_s >= 0.0,
+            ">= 0 1/s",
+        );
+        let judged = |r: f64| r <= self.quasi_static_max_rate_1_s;
+        if !self.strain_rates_1_s.iter().any(|&r| judged(r))
+            && !self.reference_pressures.iter().any(|r| {
+                r.0 <= self.study_judged_max_rate_1_s
+                    && self
+                        .strain_rates_1_s
+                        .iter()
+                        .any(|&q| (r.0 / q - 1.0).abs() < 1e-9)
+            })
+        {
+            c.error(
+                "setup.quasi_static_max_rate_1_s".into(),
+                format!("{}", self.quasi_static_max_rate_1_s),
+                "a rate of setup.strain_rates_1_s at or below it, or a study rate at or below setup.study_judged_max_rate_1_s among them (else nothing is judged)".into(),
+            );
+        }
     }
     fn run(&self, sc: &Scenario, ctx: &mut CaseContext) -> Result<CaseOutcome, ScenarioError> {
         run_loading_rate(sc, self, ctx)
@@ -134,12 +185,12 @@ pub fn run_loading_rate(
         let rate = s.strain_rates_1_s[k];
         let pi = p.figures.initiation_pa;
         measured.push((rate, pi / 1e6));
-        out.metrics.push(Metric::compared(
-            format!("initiation at {rate} 1/s vs Kirsch"),
-            "MPa",
-            pi / 1e6,
-            kirsch / 1e6,
-        ));
+        let vs_kirsch = format!("initiation at {rate} 1/s vs Kirsch");
+        out.metrics.push(if rate <= s.quasi_static_max_rate_1_s {
+            Metric::checked(vs_kirsch, "MPa", pi / 1e6, kirsch / 1e6, s.kirsch_tolerance)
+        } else {
+            Metric::compared(vs_kirsch, "MPa", pi / 1e6, kirsch / 1e6)
+        });
         out.metrics.push(Metric::compared(
             format!("initiation at {rate} 1/s vs Kipp et al."),
             "MPa",
@@ -162,6 +213,13 @@ pub fn run_loading_rate(
                 pi / 1e6,
                 r.1 / 1e6,
             ));
+            let name = format!("initiation / Kirsch at {rate} 1/s vs the study's");
+            let (ours, theirs) = (pi / kirsch, r.1 / s.study_kirsch_pa);
+            out.metrics.push(if rate <= s.study_judged_max_rate_1_s {
+                Metric::checked(name, "-", ours, theirs, s.study_ratio_tolerance)
+            } else {
+                Metric::compared(name, "-", ours, theirs)
+            });
         }
         out.metrics.push(Metric::info(
             format!("stopped at {rate} 1/s: {}", p.stop),

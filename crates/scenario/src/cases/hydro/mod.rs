@@ -16,7 +16,7 @@ use super::{build, lab_error, pipeline_error, with_lab, CaseContext};
 use crate::error::ScenarioError;
 use crate::format::{Check, Scenario, TopLevel};
 use crate::report::{Colour, MapFigure, MapSegment};
-use hfdem_core::{fingerprint, Crack, CrackKind, DVec2, Pipeline, State};
+use hfdem_core::{state_fingerprint, Crack, CrackKind, DVec2, Pipeline, State};
 use hfdem_hydro::{Borehole, Boundaries, DomainView, HydroParams, HydroReadout, PoreNetwork};
 pub use hfdem_lab::{
     arms, crack_axis, extent_along, most_compressive, particle_stresses, tip_speed,
@@ -422,5 +422,5 @@ pub fn stress_map(name: &str, title: String, state: &State) -> MapFigure {
 
 /// Fingerprint of the final particle state.
 pub fn final_fingerprint(inj: &Injection) -> String {
-    fingerprint(&inj.state.particles)
+    state_fingerprint(&inj.state)
 }

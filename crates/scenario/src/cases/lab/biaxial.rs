@@ -2,6 +2,12 @@
 //! to `sigma_3`, platens closing at a constant rate): the peak axial stress `sigma_1` at each,
 //! and the Mohr-Coulomb envelope fitted to all peaks, `sigma_1 = C0 + q sigma_3` with
 //! `q = (1 + sin phi) / (1 - sin phi)` and cohesion `c = C0 (1 - sin phi) / (2 cos phi)`.
+//!
+//! Judged: the envelope is a line (R^2 of the fit through every peak at least
+//! `fit_r_squared_min`) and the loading is quasi-static (the first seed at the highest
+//! confinement, compressed again at `rate_check_fraction` of the rate, peaks within
+//! `rate_check_tolerance` of the first run). The friction angle and cohesion are shown: the
+//! study gives no biaxial figures to compare with.
 
 use super::{
     curve_series, genesis_for, lab_checks, outcome_from, specimen_path, LabSpecimens, Rock,
@@ -11,7 +17,7 @@ use crate::error::ScenarioError;
 use crate::format::{Check, Scenario, TopLevel};
 use crate::report::{CaseOutcome, CurveStyle, Figure, Metric, OutputFile};
 pub use hfdem_lab::mohr_coulomb;
-use hfdem_lab::{compression, fit_line, mean_std, specimen};
+use hfdem_lab::{compression, fit_line, mean_std, r_squared, specimen};
 use serde::{Deserialize, Serialize};
 
 /// `biaxial` parameters.
@@ -31,6 +37,17 @@ pub struct Biaxial {
     pub strain_rate_1_s: f64,
     /// Confining stresses, Pa (at least two, each > 0).
     pub confinements_pa: Vec<f64>,
+    /// Smallest coefficient of determination R^2 of the Mohr-Coulomb line through every peak,
+    /// in (0, 1): the peaks must lie on a straight envelope `sigma_1 = C0 + q sigma_3`.
+    pub fit_r_squared_min: f64,
+    /// Quasi-static check: the first seed at the highest confinement is compressed again at this
+    /// fraction of `strain_rate_1_s`, in (0, 1) (0: no check; default 0.5). Its peak must agree
+    /// with the first run's within `rate_check_tolerance`.
+    #[serde(default = "super::default_rate_check_fraction")]
+    pub rate_check_fraction: f64,
+    /// Relative tolerance of the quasi-static check, in (0, 1) (default 0.05).
+    #[serde(default = "super::default_rate_check_tolerance")]
+    pub rate_check_tolerance: f64,
 }
 
 impl Case for Biaxial {
@@ -52,6 +69,13 @@ impl Case for Biaxial {
         for (k, &p) in self.confinements_pa.iter().enumerate() {
             c.positive(&format!("setup.confinements_pa[{k}]"), p, " Pa");
         }
+        c.range(
+            "setup.fit_r_squared_min",
+            self.fit_r_squared_min,
+            self.fit_r_squared_min > 0.0 && self.fit_r_squared_min < 1.0,
+            "(0, 1)",
+        );
+        super::rate_check_checks(c, self.rate_check_fraction, self.rate_check_tolerance);
     }
     fn run(&self, sc: &Scenario, ctx: &mut CaseContext) -> Result<CaseOutcome, ScenarioError> {
         run(sc, self, ctx)
@@ -84,7 +108,29 @@ pub fn run(
             tests.push(t);
         }
     }
-    let refs: Vec<_> = tests.iter().collect();
+    // the quasi-static check: the first seed at the highest confinement, loaded more slowly
+    let s3_max = s.confinements_pa.iter().copied().fold(f64::MIN, f64::max);
+    let slow = match (s.rate_check_fraction > 0.0, s.specimen.seeds.first()) {
+        (true, Some(&seed)) => {
+            let g = genesis_for(&s.specimen, seed);
+            let path = specimen_path(ctx, &s.specimen, seed, None);
+            let rate = s.rate_check_fraction * s.strain_rate_1_s;
+            let t = with_lab(sc, ctx, |run| {
+                let sp = specimen(&s.rock, &g, &path, None)?;
+                compression(&s.rock, sp, Some(s3_max), rate, run)
+            })?;
+            let first = points
+                .iter()
+                .position(|p| p.0 == seed && p.1 == s3_max)
+                .map_or(f64::NAN, |k| points[k].2);
+            Some((seed, t.peak_pa / first, t))
+        }
+        _ => None,
+    };
+    let mut refs: Vec<_> = tests.iter().collect();
+    if let Some((_, _, t)) = &slow {
+        refs.push(t);
+    }
     let mut out = outcome_from(&refs);
     out.metrics.push(super::resolution_metric(&s.specimen));
     let n = s.specimen.seeds.len();
@@ -109,6 +155,26 @@ pub fn run(
     let y: Vec<f64> = points.iter().map(|p| p.2).collect();
     let (c0, q) = fit_line(&x, &y);
     let (phi, c) = mohr_coulomb(c0, q);
+    out.metrics.push(Metric::checked(
+        "Mohr-Coulomb fit R^2 (all seeds)",
+        "-",
+        r_squared(&x, &y, (c0, q)).min(1.0),
+        1.0,
+        1.0 - s.fit_r_squared_min,
+    ));
+    if let Some((seed, ratio, _)) = &slow {
+        out.metrics.push(Metric::checked(
+            format!(
+                "peak at {} x the strain rate / peak (seed {seed}, sigma_3 = {} MPa, quasi-static check)",
+                s.rate_check_fraction,
+                s3_max / 1e6
+            ),
+            "-",
+            *ratio,
+            1.0,
+            s.rate_check_tolerance,
+        ));
+    }
     out.metrics.push(Metric::info(
         "Mohr-Coulomb friction angle (all seeds)",
         "deg",

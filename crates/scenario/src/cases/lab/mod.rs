@@ -128,6 +128,37 @@ pub(crate) fn lab_checks(c: &mut Check, prefix: &str, rock: &Rock, sp: &LabSpeci
 /// What a lab or hydraulic case does instead of the top-level block it does not use (the
 /// `Case::instead` of these cases); `setup` is the dotted path of the block holding `rock` and
 /// `specimen` (`setup`, or `setup.base` in the sweeps).
+pub(super) fn default_rate_check_fraction() -> f64 {
+    0.5
+}
+
+pub(super) fn default_rate_check_tolerance() -> f64 {
+    0.05
+}
+
+/// The quasi-static check's fields (`ucs`, `biaxial`): a fraction in [0, 1) (0: no check), a
+/// tolerance in (0, 1), refused with no check unless at its default.
+pub(super) fn rate_check_checks(c: &mut Check, fraction: f64, tolerance: f64) {
+    c.range(
+        "setup.rate_check_fraction",
+        fraction,
+        (0.0..1.0).contains(&fraction),
+        "[0, 1) (0: no check)",
+    );
+    c.range(
+        "setup.rate_check_tolerance",
+        tolerance,
+        tolerance > 0.0 && tolerance < 1.0,
+        "(0, 1)",
+    );
+    if fraction == 0.0 && tolerance != default_rate_check_tolerance() {
+        c.unused(
+            "setup.rate_check_tolerance",
+            "setup.rate_check_tolerance: setup.rate_check_fraction 0 turns the quasi-static check off; remove it or set a fraction in (0, 1)".into(),
+        );
+    }
+}
+
 pub(crate) fn unused_note(block: TopLevel, setup: &str) -> String {
     match block {
         TopLevel::Seed => format!(

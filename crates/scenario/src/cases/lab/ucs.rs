@@ -48,10 +48,10 @@ pub struct Ucs {
     /// `strain_rate_1_s`, in (0, 1) (0: no check; default 0.5). Its UCS and E must agree with
     /// the first run within `rate_check_tolerance`, or the loading is too fast to be
     /// quasi-static.
-    #[serde(default = "default_rate_check_fraction")]
+    #[serde(default = "super::default_rate_check_fraction")]
     pub rate_check_fraction: f64,
     /// Relative tolerance of the quasi-static check, in (0, 1) (default 0.05).
-    #[serde(default = "default_rate_check_tolerance")]
+    #[serde(default = "super::default_rate_check_tolerance")]
     pub rate_check_tolerance: f64,
 }
 
@@ -61,14 +61,6 @@ fn default_ucs_over_tension_range() -> (f64, f64) {
 
 fn default_grip_depth_radii() -> f64 {
     3.0
-}
-
-fn default_rate_check_fraction() -> f64 {
-    0.5
-}
-
-fn default_rate_check_tolerance() -> f64 {
-    0.05
 }
 
 impl Case for Ucs {
@@ -93,14 +85,6 @@ impl Case for Ucs {
                 "setup.ucs_over_tension_range: the ucs case measures no sigma_t with setup.with_tension false; remove it or set setup.with_tension=true".into(),
             );
         }
-        if self.rate_check_fraction == 0.0
-            && self.rate_check_tolerance != default_rate_check_tolerance()
-        {
-            c.unused(
-                "setup.rate_check_tolerance",
-                "setup.rate_check_tolerance: setup.rate_check_fraction 0 turns the quasi-static check off; remove it or set a fraction in (0, 1)".into(),
-            );
-        }
         let (a, b) = self.ucs_over_tension_range;
         c.range(
             "setup.ucs_over_tension_range",
@@ -108,18 +92,7 @@ impl Case for Ucs {
             a > 0.0 && b >= a && b.is_finite(),
             "0 < low <= high",
         );
-        c.range(
-            "setup.rate_check_fraction",
-            self.rate_check_fraction,
-            self.rate_check_fraction >= 0.0 && self.rate_check_fraction < 1.0,
-            "[0, 1) (0: no check)",
-        );
-        c.range(
-            "setup.rate_check_tolerance",
-            self.rate_check_tolerance,
-            self.rate_check_tolerance > 0.0 && self.rate_check_tolerance < 1.0,
-            "(0, 1)",
-        );
+        super::rate_check_checks(c, self.rate_check_fraction, self.rate_check_tolerance);
     }
     fn run(&self, sc: &Scenario, ctx: &mut CaseContext) -> Result<CaseOutcome, ScenarioError> {
         run(sc, self, ctx)

@@ -64,7 +64,7 @@ use crate::error::ScenarioError;
 use crate::format::{Check, Scenario, TopLevel};
 use crate::report::{CaseOutcome, Metric, Series};
 use hfdem_core::ParticleShape;
-use hfdem_core::{fingerprint_all, DVec2, ParticleSpec, Particles, Stage, State, Wall};
+use hfdem_core::{state_fingerprint_all, DVec2, ParticleSpec, Stage, State, Wall};
 use hfdem_lubrication::drag::terminal_speed;
 use hfdem_lubrication::film::rigid_sphere_log_factor;
 use hfdem_lubrication::{
@@ -245,7 +245,7 @@ struct Drop {
 #[derive(Default)]
 struct Totals {
     out: CaseOutcome,
-    finals: Vec<Particles>,
+    finals: Vec<State>,
 }
 
 struct Geometry {
@@ -649,7 +649,7 @@ pub fn run(
         theory_ratio,
     ));
     tot.out.particles = 1;
-    tot.out.fingerprint = fingerprint_all(tot.finals.iter());
+    tot.out.fingerprint = state_fingerprint_all(tot.finals.iter());
     Ok(tot.out)
 }
 
@@ -761,7 +761,7 @@ fn drop(
         tot.out.sim_time_s += state.clock.time_s;
         tot.out.dt_s = state.clock.dt_s;
         tot.out.dt_bound = state.clock.dt_bound.clone();
-        tot.finals.push(state.particles.clone());
+        tot.finals.push(state.clone());
     };
     let result = |now: &State, v_in: f64, e_v: f64, e_h: f64| Drop {
         mu,

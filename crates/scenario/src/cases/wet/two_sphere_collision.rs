@@ -40,7 +40,7 @@ use crate::error::ScenarioError;
 use crate::format::{Check, Scenario, TopLevel};
 use crate::report::{CaseOutcome, Metric, Series};
 use hfdem_core::ParticleShape;
-use hfdem_core::{fingerprint_all, DVec2, ParticleSpec, Particles, Stage, State};
+use hfdem_core::{state_fingerprint_all, DVec2, ParticleSpec, Stage, State};
 use hfdem_lubrication::film::{reduced_radius, rigid_sphere_log_factor};
 use hfdem_lubrication::{
     DragLaw, Lubrication, LubricationParams, QuiescentDrag, QuiescentDragParams, FLUID_DRAG,
@@ -189,7 +189,7 @@ impl Pair {
 #[derive(Default)]
 struct Totals {
     out: CaseOutcome,
-    finals: Vec<Particles>,
+    finals: Vec<State>,
 }
 
 /// Runs the case.
@@ -439,7 +439,7 @@ pub fn run(
         theory,
     ));
     tot.out.particles = 2;
-    tot.out.fingerprint = fingerprint_all(tot.finals.iter());
+    tot.out.fingerprint = state_fingerprint_all(tot.finals.iter());
     Ok(tot.out)
 }
 
@@ -518,7 +518,7 @@ fn collide(
         tot.out.sim_time_s += state.clock.time_s;
         tot.out.dt_s = state.clock.dt_s;
         tot.out.dt_bound = state.clock.dt_bound.clone();
-        tot.finals.push(state.particles.clone());
+        tot.finals.push(state.clone());
     };
     let done = |now: &State, e: f64| Collision {
         mu,
