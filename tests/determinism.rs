@@ -25,20 +25,6 @@ fn same_bits(case: &str, sets: &[&str]) {
 }
 
 #[test]
-fn gravity_packing_is_bit_identical_across_thread_counts() {
-    // A smaller pour than the full case (which is a validation run, not a CI test); large enough
-    // that the parallel chunks (4096 pairs) split the work between threads.
-    same_bits(
-        "gravity-packing",
-        &[
-            "setup.count=3000",
-            "setup.box_width_diameters=60",
-            "setup.settle_time_s=0.4",
-        ],
-    );
-}
-
-#[test]
 fn collision_pair_is_bit_identical_across_thread_counts() {
     same_bits("collision-pair", &[]);
 }
@@ -55,4 +41,36 @@ fn different_seeds_give_different_packings() {
     sets_b.push("seed=2");
     let b = run_with_threads(&load("gravity-packing", &sets_b), 2);
     assert_ne!(a.fingerprint, b.fingerprint);
+}
+
+#[test]
+fn rough_wall_slide_is_bit_identical_across_thread_counts() {
+    same_bits("rough-wall-slide", &[]);
+}
+
+#[test]
+fn restitution_wet_is_bit_identical_across_thread_counts() {
+    // one viscosity and three Stokes numbers of the case (film, rebound and collapse paths)
+    same_bits(
+        "restitution-wet",
+        &[
+            "setup.viscosities_pa_s=[0.025]",
+            "setup.stokes_numbers=[5,15,50]",
+            "setup.compare_at_stokes=[50]",
+            "setup.critical_stokes_iterations=0",
+        ],
+    );
+}
+
+#[test]
+fn two_sphere_collision_is_bit_identical_across_thread_counts() {
+    same_bits(
+        "two-sphere-collision",
+        &[
+            "setup.viscosities_pa_s=[0.025]",
+            "setup.stokes_numbers=[10,50]",
+            "setup.compare_at_stokes=[50]",
+            "setup.critical_stokes_iterations=0",
+        ],
+    );
 }

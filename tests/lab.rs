@@ -45,8 +45,7 @@ fn direct_tension_makes_then_reuses_its_specimen_and_breaks_in_tension() {
         first.fingerprint, again.fingerprint,
         "same bits from the file, 2 vs 1 thread"
     );
-    let ratio = metric(&first, "sigma_t / sigma_c");
-    assert!((0.15..0.8).contains(&ratio), "sigma_t / sigma_c = {ratio}");
+    // the case's own verdict on sigma_t / sigma_c at this size: tests/reduced.rs
     let cracks = &first
         .files
         .iter()

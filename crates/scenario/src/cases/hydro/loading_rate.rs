@@ -15,6 +15,7 @@
 use super::hydrofrac::hubbert_willis;
 use super::hydrofrac::hydrofrac_checks;
 use super::hydrofrac::Hydrofrac;
+use super::hydrofrac::MASS_BALANCE_TOLERANCE;
 use super::hydrofrac::{refused, Field};
 use super::sweeps::{outcome, prepare, run_points};
 use crate::cases::{Case, CaseContext};
@@ -221,6 +222,13 @@ pub fn run_loading_rate(
                 Metric::compared(name, "-", ours, theirs)
             });
         }
+        out.metrics.push(Metric::checked(
+            format!("mass balance error over the injected volume at {rate} 1/s"),
+            "-",
+            p.mass_error,
+            0.0,
+            MASS_BALANCE_TOLERANCE,
+        ));
         out.metrics.push(Metric::info(
             format!("stopped at {rate} 1/s: {}", p.stop),
             "-",

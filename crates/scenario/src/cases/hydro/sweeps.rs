@@ -26,6 +26,7 @@ pub(super) struct Point {
     pub(super) particles: usize,
     pub(super) fingerprint: String,
     pub(super) stop: String,
+    /// Mass-balance error over the injected volume.
     pub(super) mass_error: f64,
     pub(super) implicit_steps: u64,
     pub(super) dt_s: f64,
@@ -59,7 +60,7 @@ pub(super) fn run_points(
                 particles: inj.state.particles.len(),
                 fingerprint: super::final_fingerprint(&inj),
                 stop: inj.stop_reason.clone(),
-                mass_error: inj.readout.mass_balance_error(),
+                mass_error: inj.readout.mass_balance_error_over_injected(),
                 implicit_steps: i + m,
                 dt_s: inj.state.clock.dt_s,
                 dt_bound: inj.state.clock.dt_bound.clone(),

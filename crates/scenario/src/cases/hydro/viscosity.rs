@@ -3,6 +3,7 @@
 
 use super::hydrofrac::hydrofrac_checks;
 use super::hydrofrac::Hydrofrac;
+use super::hydrofrac::MASS_BALANCE_TOLERANCE;
 use super::hydrofrac::{haimson_fairhurst, hubbert_willis};
 use super::hydrofrac::{refused, required, Field};
 use super::sweeps::{outcome, prepare, run_points};
@@ -136,7 +137,7 @@ pub fn run_viscosity(
     out.metrics
         .push(Metric::info("Haimson-Fairhurst breakdown", "MPa", hf / 1e6));
     let mut table = String::from(
-        "viscosity_pa_s,w0_m,breakdown_pa,initiation_pa,tensile_cracks,shear_cracks,arms,pressure_drop,angle_to_sigma_max_deg,length_m,wetted_length_m,speed_m_s,implicit_steps,mass_balance_error,stopped\n",
+        "viscosity_pa_s,w0_m,breakdown_pa,initiation_pa,tensile_cracks,shear_cracks,arms,pressure_drop,angle_to_sigma_max_deg,length_m,wetted_length_m,speed_m_s,implicit_steps,mass_balance_error_over_injected,stopped\n",
     );
     let nmu = s.viscosities_pa_s.len();
     let mut figs = [
@@ -219,11 +220,11 @@ pub fn run_viscosity(
                 f.angle_to_sigma_max_deg,
             ));
             out.metrics.push(Metric::checked(
-                format!("mass balance ({tag})"),
+                format!("mass balance error over the injected volume ({tag})"),
                 "-",
                 p.mass_error,
                 0.0,
-                1e-9,
+                MASS_BALANCE_TOLERANCE,
             ));
         }
         let bd: Vec<f64> = curves[0].iter().map(|p| p.1).collect();

@@ -1,0 +1,214 @@
+//! Reduced forms of the study cases that are too long for CI at full size: each runs a smaller
+//! specimen, block or sweep and asserts the case's own verdict (every judged metric passes, and
+//! at least one is judged), and most also run on 1 and 2 threads and must give the same bits
+//! (the whole-state fingerprint and every metric). Where a tolerance is changed for the reduced
+//! size, the test says so and why; a reduced form that cannot pass yet is `#[ignore]`d with the
+//! measured reason. The full cases run with `cargo xtask run <case>`; the exact-reference cases
+//! that are fast at full size run in `tests/cases.rs`.
+
+mod common;
+use common::*;
+use hfdem::scenario::{RunSummary, Verdict};
+
+/// Runs `case` with `sets` on 1 and 2 threads and asserts the same step count, fingerprint and
+/// metric bits (but for whether the specimen came from its file: the first run writes it);
+/// returns the 2-thread summary.
+fn same_bits(case: &str, sets: &[&str]) -> RunSummary {
+    let l = load(case, sets);
+    let one = run_with_threads(&l, 1);
+    let two = run_with_threads(&l, 2);
+    assert_eq!((one.threads, two.threads), (1, 2));
+    assert_eq!(one.steps, two.steps, "{case}: step counts differ");
+    assert_eq!(
+        one.fingerprint, two.fingerprint,
+        "{case}: final state bits differ between 1 and 2 threads"
+    );
+    assert_eq!(one.metrics.len(), two.metrics.len());
+    for (a, b) in one.metrics.iter().zip(&two.metrics) {
+        // the first run makes the specimen file, the second loads it
+        if a.name.starts_with("specimen loaded from file") {
+            continue;
+        }
+        assert_eq!(
+            a.value.to_bits(),
+            b.value.to_bits(),
+            "{case}: metric {} differs between 1 and 2 threads",
+            a.name
+        );
+    }
+    two
+}
+
+/// The case's own verdict is PASS.
+fn passes(case: &str, s: &RunSummary) {
+    assert_eq!(s.verdict(), Verdict::Pass, "{case}:\n{}", s.table());
+}
+
+fn tmp(tag: &str) -> String {
+    let d = std::env::temp_dir().join(format!("hfdem-reduced-{}-{tag}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d.display().to_string()
+}
+
+/// A lab specimen of 12 x 24 mm with R_min 0.6 mm (about 10 disks across, the full cases'
+/// 25 x 50 mm at R_min 0.8 mm have 12), one seed.
+fn lab(tag: &str) -> Vec<String> {
+    vec![
+        "setup.specimen.seeds=[3]".into(),
+        "setup.specimen.genesis.width_m=0.012".into(),
+        "setup.specimen.genesis.height_m=0.024".into(),
+        "setup.specimen.genesis.radii.min_radius_m=0.6e-3".into(),
+        format!("setup.specimen.file=\"{}/lab-{{seed}}.json\"", tmp(tag)),
+    ]
+}
+
+fn refs(v: &[String]) -> Vec<&str> {
+    v.iter().map(String::as_str).collect()
+}
+
+#[test]
+fn gravity_packing_reduced_passes_on_any_thread_count() {
+    // 3,000 disks in a box 60 diameters wide instead of 10,000 in 100: large enough that the
+    // parallel chunks (4096 pairs) split the work between threads; the scenario's ranges and its
+    // 1 % force balance hold unchanged (measured 0.817, 3.42, 1.0009)
+    let s = same_bits(
+        "gravity-packing",
+        &[
+            "setup.count=3000",
+            "setup.box_width_diameters=60",
+            "setup.settle_time_s=0.4",
+        ],
+    );
+    passes("gravity-packing", &s);
+}
+
+#[test]
+fn direct_tension_reduced_passes_on_any_thread_count() {
+    // sigma_t / sigma_c is 0.378 at 10 disks across (0.437 is the thesis's): the scenario's 15 %
+    // becomes 25 % for the coarser specimen, which the 2D bonded-disk strengths depend on
+    let mut sets = lab("dt");
+    sets.push("setup.tolerance=0.25".into());
+    let s = same_bits("direct-tension", &refs(&sets));
+    passes("direct-tension", &s);
+}
+
+#[test]
+fn ucs_reduced_is_bit_identical_across_thread_counts() {
+    same_bits("ucs", &refs(&lab("ucs")));
+}
+
+#[test]
+#[ignore = "UCS / sigma_t is 3.53 at 10 disks across (2.49 for the full case at 12), below the 2D \
+            parallel-bond range 4-8: the lab resolution of issue 18 item 6"]
+fn ucs_reduced_passes() {
+    let s = run_with_threads(&load("ucs", &refs(&lab("ucs-v"))), 2);
+    passes("ucs", &s);
+}
+
+#[test]
+fn biaxial_reduced_passes() {
+    // one seed instead of five, 10 disks across; the scenario's R^2 >= 0.9 and 5 % quasi-static
+    // check hold unchanged (measured R^2 0.979, rate ratio 1.0003). Two threads only: it is the
+    // longest reduced form (three confinements and the slow rerun)
+    let s = run_with_threads(&load("biaxial", &refs(&lab("bx"))), 2);
+    passes("biaxial", &s);
+}
+
+#[test]
+fn brazilian_reduced_passes_on_any_thread_count() {
+    // one 20 mm disk of one seed instead of 20, 40 and 80 mm of five (the full case fails its
+    // range at 80 mm, sigma_B / sigma_c 0.231); at 20 mm the ratio is 0.40, inside 0.3-0.7
+    let s = same_bits(
+        "brazilian",
+        &[
+            "setup.specimen.seeds=[3]",
+            "setup.diameters_m=[0.02]",
+            &format!(
+                "setup.specimen.file=\"{}/bz-{{d}}-{{seed}}.json\"",
+                tmp("bz")
+            ),
+        ],
+    );
+    passes("brazilian", &s);
+}
+
+#[test]
+fn darcy_reduced_passes_on_any_thread_count() {
+    let file = format!(
+        "setup.specimen.file=\"{}/block-{{seed}}.json\"",
+        tmp("darcy")
+    );
+    let s = same_bits(
+        "darcy-permeability",
+        &[
+            "setup.specimen.genesis.width_m=0.02",
+            "setup.specimen.genesis.height_m=0.02",
+            &file,
+            "setup.hex.columns=16",
+            "setup.hex.rows=9",
+        ],
+    );
+    passes("darcy-permeability", &s);
+}
+
+/// The hydrofrac block of 30 x 30 mm with an 8 mm borehole and T given (the full case measures
+/// T with a direct tension test), at `prefix` (`setup` or `setup.base`).
+fn small_block(prefix: &str, tag: &str) -> Vec<String> {
+    vec![
+        format!("{prefix}.specimen.genesis.width_m=0.03"),
+        format!("{prefix}.specimen.genesis.height_m=0.03"),
+        format!(
+            "{prefix}.specimen.file=\"{}/block-{{seed}}.json\"",
+            tmp(tag)
+        ),
+        format!("{prefix}.borehole_radius_m=4e-3"),
+        format!("{prefix}.tension=Given(tensile_strength_pa: 3.6e6)"),
+    ]
+}
+
+#[test]
+#[ignore = "on the 30 mm block the fracture reaches the sealed walls (57 % of the injected fluid \
+            released) and lies 23 degrees off sigma_max (tolerance 15): the block is too small \
+            for the case's checks (issue 18); tests/hydro.rs runs it end to end"]
+fn hydrofrac_reduced_passes() {
+    let s = run_with_threads(&load("hydrofrac", &refs(&small_block("setup", "hf"))), 2);
+    passes("hydrofrac", &s);
+}
+
+#[test]
+fn hydrofrac_viscosity_reduced_passes_on_any_thread_count() {
+    // one point (water, w0 = 1e-7 m) on the small block: the sweep judges each point's mass
+    // balance over the injected volume (measured 5.8e-12 against 1e-9)
+    let mut sets = small_block("setup.base", "hv");
+    sets.push("setup.viscosities_pa_s=[1e-3]".into());
+    sets.push("setup.apertures_m=[1e-7]".into());
+    let s = same_bits("hydrofrac-viscosity", &refs(&sets));
+    passes("hydrofrac-viscosity", &s);
+}
+
+/// One ramp at 1 1/s on the small block, judged against Kirsch as quasi-static (a wave crosses
+/// the 30 mm block in about 8 microseconds; the ramp to Kirsch takes about 1 ms).
+fn small_ramp(tag: &str) -> Vec<String> {
+    let mut sets = small_block("setup.base", tag);
+    sets.push("setup.strain_rates_1_s=[1.0]".into());
+    sets.push("setup.quasi_static_max_rate_1_s=1.0".into());
+    sets.push("setup.study_judged_max_rate_1_s=0.5".into());
+    sets
+}
+
+#[test]
+fn hydrofrac_loading_rate_reduced_is_bit_identical_across_thread_counts() {
+    same_bits("hydrofrac-loading-rate", &refs(&small_ramp("hl")));
+}
+
+#[test]
+#[ignore = "the initiation at 1 1/s on the 30 mm block is 13.41 MPa against Kirsch 11.60 MPa \
+            (+15.6 %, tolerance 15 %): not yet quasi-static there (confinement not equilibrated \
+            before the ramp, issue 18)"]
+fn hydrofrac_loading_rate_reduced_passes() {
+    let s = run_with_threads(
+        &load("hydrofrac-loading-rate", &refs(&small_ramp("hl-v"))),
+        2,
+    );
+    passes("hydrofrac-loading-rate", &s);
+}
