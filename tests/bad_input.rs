@@ -515,3 +515,536 @@ fn darcy_refuses_the_rock_mechanics_it_does_not_run() {
     let p = common::scenarios().join("darcy-permeability.ron");
     load(&p, &["setup.rock.bond_gap_ratio=0.01".to_string()]).unwrap();
 }
+
+/// `load(case, sets)` fails with a range error (exit code 2) whose message holds every string
+/// of `expect` (the field, its valid range, where it came from).
+fn out_of_range(case: &str, sets: &[&str], expect: &[&str]) {
+    let p = common::scenarios().join(format!("{case}.ron"));
+    let e = err(&p, sets);
+    assert_eq!(e.exit_code(), 2, "{e}");
+    assert!(
+        matches!(e, ScenarioError::Range { .. }),
+        "{case} {sets:?}: {e:?}"
+    );
+    let msg = e.to_string();
+    for s in expect {
+        assert!(msg.contains(s), "{case} {sets:?}: `{s}` not in: {msg}");
+    }
+}
+
+#[test]
+fn non_finite_numbers_in_a_file_are_refused_at_their_line_with_the_range() {
+    for (from, to, field, valid) in [
+        (
+            "energy_tolerance: 1e-3",
+            "energy_tolerance: NaN",
+            "setup.energy_tolerance",
+            "(0, 1]",
+        ),
+        (
+            "approach_speed_m_s: 1.0",
+            "approach_speed_m_s: inf",
+            "setup.approach_speed_m_s",
+            "> 0 m/s",
+        ),
+        (
+            "spins_rad_s: (30.0, -80.0)",
+            "spins_rad_s: (30.0, -inf)",
+            "setup.spins_rad_s.1",
+            "finite rad/s",
+        ),
+        (
+            "density_kg_m3: 2650.0",
+            "density_kg_m3: NaN",
+            "material.density_kg_m3",
+            "> 0 kg/m^3",
+        ),
+    ] {
+        let p = write("non-finite.ron", &base().replace(from, to));
+        let e = err(&p, &[]);
+        assert_eq!(e.exit_code(), 2, "{e}");
+        let msg = e.to_string();
+        let line = base().lines().position(|l| l.contains(from)).unwrap() + 1;
+        assert!(
+            msg.contains(field)
+                && msg.contains(valid)
+                && msg.contains(&format!("non-finite.ron:{line}:")),
+            "{to}: {msg}"
+        );
+        // another `--set` does not take the blame for the file's value
+        let msg = err(&p, &["setup.impact_angle_deg=40"]).to_string();
+        assert!(
+            msg.contains(field) && msg.contains("non-finite.ron:") && !msg.contains("--set"),
+            "{to} with --set: {msg}"
+        );
+    }
+}
+
+#[test]
+fn non_finite_set_values_are_refused_with_the_field_and_range() {
+    out_of_range(
+        "collision-pair",
+        &["setup.radii_m=[NaN, 1e-3]"],
+        &[
+            "--set setup.radii_m=[NaN, 1e-3]",
+            "setup.radii_m.0",
+            "NaN",
+            "> 0 m",
+        ],
+    );
+    out_of_range(
+        "collision-pair",
+        &["material.density_kg_m3=inf"],
+        &["material.density_kg_m3", "= inf", "> 0 kg/m^3"],
+    );
+    out_of_range(
+        "collision-pair",
+        &["setup.spins_rad_s=(1, -Infinity)"],
+        &["setup.spins_rad_s.1", "-inf", "finite rad/s"],
+    );
+    out_of_range(
+        "hydrofrac",
+        &["setup.injection=Rate(flow_rate_m3_s: NaN, initial_pressure_pa: 6e6)"],
+        &["setup.injection.flow_rate_m3_s", "NaN", "0 ..= 1000"],
+    );
+    out_of_range(
+        "restitution-wet",
+        &["setup.stokes_numbers[3]=nan"],
+        &["setup.stokes_numbers[3]", "> 0"],
+    );
+    // an integer field cannot hold one: the type error names the field, not a stand-in number
+    let p = common::scenarios().join("gravity-packing.ron");
+    let msg = err(&p, &["setup.count=inf"]).to_string();
+    assert!(
+        msg.contains("setup.count") && msg.contains("inf") && !msg.contains("9007199"),
+        "{msg}"
+    );
+    // a text field takes the word as text
+    let p = common::scenarios().join("collision-pair.ron");
+    let l = load(&p, &["description=NaN".to_string()]).unwrap();
+    assert_eq!(l.scenario.description, "NaN");
+}
+
+#[test]
+fn nested_non_finite_numbers_are_refused_with_the_field_and_range() {
+    let cases: &[(&str, &str, &[&str])] = &[
+        (
+            "ucs",
+            "setup.specimen.genesis.porosity=NaN",
+            &["setup.specimen.genesis.porosity", "[0.08, 0.5]"],
+        ),
+        (
+            "ucs",
+            "setup.specimen.genesis.radii.min_radius_m=inf",
+            &["setup.specimen.genesis.radii.min_radius_m", "> 0 m"],
+        ),
+        (
+            "ucs",
+            "setup.rock.bonds.tensile_strength_pa=inf",
+            &["setup.rock.bonds.tensile_strength_pa", "finite"],
+        ),
+        (
+            "ucs",
+            "setup.ucs_over_tension_range=(4, NaN)",
+            &["setup.ucs_over_tension_range", "0 < low < high <= 100"],
+        ),
+        (
+            "gravity-packing",
+            "setup.coordination_range=(3, inf)",
+            &["setup.coordination_range", "0 < low < high <= 6"],
+        ),
+        (
+            "brazilian",
+            "setup.reference_size_exponent=NaN",
+            &["setup.reference_size_exponent", "finite"],
+        ),
+        (
+            "darcy-permeability",
+            "setup.fluid.bulk_modulus_pa=inf",
+            &["setup.fluid.bulk_modulus_pa", "100000 ..= 100000000000"],
+        ),
+        (
+            "hydrofrac",
+            "setup.tension.specimen.genesis.width_m=NaN",
+            &["setup.tension.specimen.genesis.width_m", "> 4 R_max"],
+        ),
+        (
+            "hydrofrac",
+            "setup.tension.strain_rate_1_s=inf",
+            &["setup.tension.strain_rate_1_s", "> 0 1/s"],
+        ),
+        (
+            "hydrofrac-loading-rate",
+            "setup.reference_pressures[1].1=NaN",
+            &["setup.reference_pressures[1].1", "> 0 Pa"],
+        ),
+        (
+            "hydrofrac-viscosity",
+            "setup.base.max_injection_time_s=inf",
+            &["setup.base.max_injection_time_s", "> 0 s"],
+        ),
+    ];
+    for (case, set, expect) in cases {
+        out_of_range(case, &[set], expect);
+    }
+}
+
+#[test]
+fn every_number_of_every_shipped_scenario_refuses_nan_and_infinity() {
+    use hfdem::scenario::overrides::leaf_paths;
+    for entry in std::fs::read_dir(common::scenarios()).unwrap() {
+        let p = entry.unwrap().path();
+        if p.extension().is_none_or(|e| e != "ron") {
+            continue;
+        }
+        let sc = load(&p, &[]).unwrap().scenario;
+        let tree = serde_json::to_value(&sc).unwrap();
+        let mut n = 0;
+        for path in leaf_paths(&tree) {
+            let at = format!("/{}", path.replace('.', "/"));
+            // the leaf as JSON: walk the variant wrappers, which the paths leave out
+            let mut v = &tree;
+            for seg in at.trim_start_matches('/').split('/') {
+                while let Some(m) = v.as_object() {
+                    if let Some(x) = m.get(seg) {
+                        v = x;
+                        break;
+                    }
+                    v = m.values().next().unwrap();
+                }
+                if let Some(a) = v.as_array() {
+                    if let Ok(k) = seg.parse::<usize>() {
+                        v = &a[k];
+                    }
+                }
+            }
+            if !v.is_f64() {
+                continue;
+            }
+            for bad in ["NaN", "inf", "-inf"] {
+                let set = format!("{path}={bad}");
+                let e = err(&p, &[&set]);
+                assert_eq!(e.exit_code(), 2, "{}: {set}: {e}", p.display());
+                let ScenarioError::Range { origin, value, .. } = &e else {
+                    panic!("{}: {set}: not a range error: {e}", p.display());
+                };
+                assert_eq!(value, bad, "{}: {set}: {e}", p.display());
+                assert!(origin.to_string().contains(&set), "{}: {e}", p.display());
+            }
+            n += 1;
+        }
+        assert!(n > 0, "{}: no numbers found", p.display());
+    }
+}
+
+#[test]
+fn empty_lists_are_refused() {
+    let cases: &[(&str, &str, &str)] = &[
+        (
+            "restitution-dry",
+            "setup.damping_ratios",
+            "at least one value",
+        ),
+        (
+            "restitution-wet",
+            "setup.viscosities_pa_s",
+            "at least one value",
+        ),
+        (
+            "restitution-wet",
+            "setup.stokes_numbers",
+            "at least one value",
+        ),
+        (
+            "restitution-wet",
+            "setup.compare_at_stokes",
+            "at least one value",
+        ),
+        (
+            "two-sphere-collision",
+            "setup.viscosities_pa_s",
+            "at least one",
+        ),
+        (
+            "two-sphere-collision",
+            "setup.stokes_numbers",
+            "at least one",
+        ),
+        (
+            "two-sphere-collision",
+            "setup.compare_at_stokes",
+            "at least one",
+        ),
+        ("biaxial", "setup.confinements_pa", "at least two values"),
+        ("biaxial", "setup.specimen.seeds", "at least one seed"),
+        ("brazilian", "setup.diameters_m", "at least one value"),
+        ("ucs", "setup.specimen.seeds", "at least one seed"),
+        (
+            "darcy-permeability",
+            "setup.apertures_m",
+            "at least one value",
+        ),
+        ("hydrofrac", "setup.specimen.seeds", "at least one seed"),
+        (
+            "hydrofrac",
+            "setup.tension.specimen.seeds",
+            "at least one seed",
+        ),
+        (
+            "hydrofrac-viscosity",
+            "setup.viscosities_pa_s",
+            "at least one value",
+        ),
+        (
+            "hydrofrac-viscosity",
+            "setup.apertures_m",
+            "at least one value",
+        ),
+        (
+            "hydrofrac-loading-rate",
+            "setup.strain_rates_1_s",
+            "at least one value",
+        ),
+        (
+            "hydrofrac-loading-rate",
+            "setup.reference_pressures",
+            "at least one",
+        ),
+    ];
+    for (case, path, expect) in cases {
+        out_of_range(
+            case,
+            &[&format!("{path}=[]")],
+            &[&format!("field `{path}` = []"), expect],
+        );
+    }
+    out_of_range(
+        "hydrofrac",
+        &["setup.injection=Staged(stages: [])"],
+        &["setup.injection.stages", "at least one stage"],
+    );
+}
+
+#[test]
+fn compared_stokes_numbers_must_be_swept() {
+    for case in ["restitution-wet", "two-sphere-collision"] {
+        out_of_range(
+            case,
+            &["setup.compare_at_stokes=[50, 7]"],
+            &["setup.compare_at_stokes[1]", "one of setup.stokes_numbers"],
+        );
+    }
+}
+
+#[test]
+fn zero_sizes_and_counts_are_refused_with_their_ranges() {
+    let cases: &[(&str, &str, &[&str])] = &[
+        (
+            "ucs",
+            "setup.specimen.genesis.width_m=0",
+            &["setup.specimen.genesis.width_m", "> 4 R_max"],
+        ),
+        (
+            "biaxial",
+            "setup.specimen.genesis.height_m=0",
+            &["setup.specimen.genesis.height_m", "> 4 R_max"],
+        ),
+        (
+            "hydrofrac",
+            "setup.tension.specimen.genesis.height_m=0",
+            &["setup.tension.specimen.genesis.height_m", "> 4 R_max"],
+        ),
+        (
+            "darcy-permeability",
+            "setup.hex.columns=0",
+            &["setup.hex.columns", "8 to 2500000"],
+        ),
+        (
+            "darcy-permeability",
+            "setup.hex.rows=0",
+            &[
+                "setup.hex.rows",
+                "4 to 250000 (columns x rows <= 10000000 disks)",
+            ],
+        ),
+        (
+            "darcy-permeability",
+            "setup.hex.radius_m=0",
+            &["setup.hex.radius_m", "> 0 m"],
+        ),
+        (
+            "hydrofrac",
+            "setup.borehole_radius_m=0",
+            &["setup.borehole_radius_m", "more than 2 R_max"],
+        ),
+        (
+            "gravity-packing",
+            "setup.count=0",
+            &["setup.count", "1 to 10000000 particles"],
+        ),
+        (
+            "hydrofrac",
+            "setup.sample_every_steps=0",
+            &["setup.sample_every_steps", ">= 1"],
+        ),
+        (
+            "hydrofrac",
+            "setup.update=Explicit(max_substeps: 0)",
+            &["setup.update.max_substeps", "1 ..= 100000"],
+        ),
+    ];
+    for (case, set, expect) in cases {
+        out_of_range(case, &[set], expect);
+    }
+}
+
+#[test]
+fn sizes_that_would_allocate_without_bound_are_refused() {
+    let cases: &[(&str, &str, &[&str])] = &[
+        (
+            "gravity-packing",
+            "setup.count=100000000000",
+            &["setup.count", "= 100000000000", "1 to 10000000 particles"],
+        ),
+        (
+            "ucs",
+            "setup.specimen.genesis.width_m=1e4",
+            &["setup.specimen.genesis.width_m", "W x H <=", "10000000"],
+        ),
+        (
+            "hydrofrac",
+            "setup.tension.specimen.genesis.height_m=1e6",
+            &["setup.tension.specimen.genesis.width_m", "W x H <="],
+        ),
+        (
+            "brazilian",
+            "setup.diameters_m=[0.02, 100]",
+            &["setup.diameters_m[1]", "D_max"],
+        ),
+        (
+            "darcy-permeability",
+            "setup.hex.columns=100000000",
+            &["setup.hex.columns", "8 to 2500000"],
+        ),
+        (
+            "darcy-permeability",
+            "setup.hex.rows=1000000",
+            &["setup.hex.rows", "4 to 250000"],
+        ),
+        (
+            "rough-wall-slide",
+            "setup.segment_length_m=1e-12",
+            &["setup.segment_length_m", "at most 1e6 segments"],
+        ),
+        (
+            "rough-wall-slide",
+            "setup.duration_s=1e9",
+            &["setup.segment_length_m", "setup.duration_s"],
+        ),
+    ];
+    for (case, set, expect) in cases {
+        out_of_range(case, &[set], expect);
+    }
+}
+
+#[test]
+fn tolerances_refuse_zero_and_values_that_judge_nothing() {
+    let cases: &[(&str, &str, &str)] = &[
+        ("collision-pair", "setup.momentum_tolerance", "(0, 1]"),
+        ("collision-pair", "setup.energy_tolerance", "(0, 1]"),
+        ("restitution-dry", "setup.tolerance", "(0, 1]"),
+        ("rough-wall-slide", "setup.tolerance", "(0, 1]"),
+        ("gravity-packing", "setup.rest_energy_ratio", "(0, 1]"),
+        ("restitution-wet", "setup.theory_tolerance", "(0, 1]"),
+        ("restitution-wet", "setup.collapse_tolerance", "(0, 1]"),
+        ("restitution-wet", "setup.dry_tolerance", "(0, 1]"),
+        (
+            "restitution-wet",
+            "setup.height_velocity_tolerance",
+            "(0, 1]",
+        ),
+        ("two-sphere-collision", "setup.theory_tolerance", "(0, 1]"),
+        ("two-sphere-collision", "setup.collapse_tolerance", "(0, 1]"),
+        ("direct-tension", "setup.tolerance", "(0, 1]"),
+        ("ucs", "setup.rate_check_tolerance", "(0, 1)"),
+        ("ucs", "setup.specimen.genesis.stress_tolerance", "(0, 0.2]"),
+        ("darcy-permeability", "setup.hex_tolerance", "(0, 1]"),
+        ("darcy-permeability", "setup.mass_tolerance", "(0, 1]"),
+        ("hydrofrac", "setup.breakdown_tolerance", "(0, 1]"),
+        ("hydrofrac", "setup.orientation_tolerance_deg", "(0, 90]"),
+    ];
+    for (case, path, valid) in cases {
+        for (v, shown) in [("0", "0"), ("-1e-3", "-0.001"), ("1e9", "1000000000")] {
+            out_of_range(
+                case,
+                &[&format!("{path}={v}")],
+                &[&format!("field `{path}` = {shown}"), valid],
+            );
+        }
+    }
+    // ranges: a zero width, and an upper end beyond what the quantity can be
+    let ranges: &[(&str, &str, &[&str])] = &[
+        (
+            "gravity-packing",
+            "setup.packing_fraction_range",
+            &["(0.8, 0.8)", "(0.8, 1e9)"],
+        ),
+        (
+            "gravity-packing",
+            "setup.coordination_range",
+            &["(3, 3)", "(3, 1e9)", "(0, 4)"],
+        ),
+        (
+            "ucs",
+            "setup.ucs_over_tension_range",
+            &["(5, 5)", "(4, 1e9)", "(6, 4)"],
+        ),
+    ];
+    for (case, path, values) in ranges {
+        for v in *values {
+            out_of_range(case, &[&format!("{path}={v}")], &[path, "0 < low < high"]);
+        }
+    }
+}
+
+#[test]
+fn staged_injection_needs_later_stages() {
+    out_of_range(
+        "hydrofrac",
+        &["setup.injection=Staged(stages: [(until_s: 1e-3, pressure_pa: 1e6), (until_s: 5e-4, pressure_pa: 2e6)])"],
+        &["setup.injection.stages[1].until_s", "later than the stage before"],
+    );
+    out_of_range(
+        "hydrofrac",
+        &["setup.injection=Staged(stages: [(until_s: 1e-3, pressure_pa: -1)])"],
+        &["setup.injection.stages[0].pressure_pa", "0 ..= 10000000000"],
+    );
+}
+
+#[test]
+fn a_rock_file_is_checked_as_an_inline_rock() {
+    let dir = std::env::temp_dir().join(format!("hfdem-bad-rock-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(
+        dir.join("rock.ron"),
+        "(\n    contact_modulus_pa: 7e9,\n    friction: NaN,\n)\n",
+    )
+    .unwrap();
+    let src = std::fs::read_to_string(common::scenarios().join("direct-tension.ron")).unwrap();
+    let at = src.find("        rock: (").unwrap();
+    let text = format!(
+        "{}        rock_file: \"rock.ron\",\n{}",
+        &src[..at],
+        &src[at..]
+    );
+    let p = dir.join("direct-tension.ron");
+    std::fs::write(&p, text).unwrap();
+    let l = load(&p, &[]).unwrap();
+    let e = hfdem::scenario::run(&l, &mut |_| {}).expect_err("a NaN rock file must be refused");
+    assert_eq!(e.exit_code(), 2, "{e}");
+    let msg = e.to_string();
+    assert!(
+        msg.contains("rock.ron:3:5") && msg.contains("`friction` = NaN") && msg.contains(">= 0"),
+        "{msg}"
+    );
+}

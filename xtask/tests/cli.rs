@@ -177,6 +177,78 @@ fn bad_inputs_exit_2_with_a_message() {
 }
 
 #[test]
+fn non_finite_and_unbounded_inputs_exit_2_naming_the_field_and_range() {
+    let dir = tmp("non-finite");
+    let src = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../scenarios/collision-pair.ron"
+    ))
+    .unwrap();
+    let nan = dir.join("nan.ron");
+    std::fs::write(
+        &nan,
+        src.replace("energy_tolerance: 1e-3", "energy_tolerance: NaN"),
+    )
+    .unwrap();
+    let nan = nan.display().to_string();
+    let cases: Vec<(Vec<&str>, Vec<&str>)> = vec![
+        (
+            vec![
+                "run",
+                "collision-pair",
+                "--set",
+                "setup.radii_m=[NaN, 1e-3]",
+            ],
+            vec![
+                "--set setup.radii_m=[NaN, 1e-3]",
+                "setup.radii_m.0",
+                "> 0 m",
+            ],
+        ),
+        (
+            vec![
+                "run",
+                "collision-pair",
+                "--set",
+                "material.density_kg_m3=inf",
+            ],
+            vec!["material.density_kg_m3", "= inf", "> 0 kg/m^3"],
+        ),
+        (
+            vec!["run", &nan, "--set", "setup.impact_angle_deg=40"],
+            vec!["nan.ron:", "setup.energy_tolerance", "= NaN", "(0, 1]"],
+        ),
+        // refused before anything is allocated
+        (
+            vec![
+                "run",
+                "gravity-packing",
+                "--set",
+                "setup.count=100000000000",
+            ],
+            vec!["setup.count", "= 100000000000", "1 to 10000000 particles"],
+        ),
+        (
+            vec![
+                "run",
+                "collision-pair",
+                "--set",
+                "setup.energy_tolerance=1e9",
+            ],
+            vec!["setup.energy_tolerance", "(0, 1]"],
+        ),
+    ];
+    for (args, expect) in cases {
+        let (code, out, err) = xtask(&args);
+        assert_eq!(code, 2, "{args:?}: {out}{err}");
+        for e in expect {
+            assert!(err.contains(e), "{args:?}: expected `{e}` in: {err}");
+        }
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+}
+
+#[test]
 fn sigint_stops_the_run_and_leaves_a_readable_recording() {
     let dir = tmp("sigint");
     let file = dir.join("run.mcap");

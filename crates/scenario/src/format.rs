@@ -28,6 +28,9 @@ pub use crate::cases::wet::restitution_wet::RestitutionWet;
 pub use crate::cases::wet::two_sphere_collision::TwoSphereCollision;
 pub use crate::cases::Setup;
 
+mod finite;
+pub(crate) use finite::non_finite;
+
 /// A scenario: the common physics settings plus the case-specific set-up.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -255,11 +258,26 @@ impl FieldError {
     }
 }
 
+/// The most particles a scenario may ask for: `gravity-packing`'s `count`, the disks a genesis
+/// box is expected to hold, the hexagonal packing of `darcy-permeability`. Ten million disks take
+/// a few GB (about 120 bytes each in the particle arrays, more in the neighbour and contact
+/// lists), generous for a 2D run on a workstation; a larger value is refused before anything is
+/// allocated.
+pub const MAX_PARTICLES: usize = 10_000_000;
+
+/// The valid range of a relative tolerance (an error relative to a reference or a scale).
+pub const RELATIVE_TOLERANCE: &str =
+    "(0, 1]: a relative error; 0 passes only an exact floating-point result, and at 1 (100 %) the check already judges almost nothing";
+
 /// Collects the [`FieldError`]s of a scenario. The cases' `validate` (see
 /// [`crate::cases::Case`]) add theirs with the dotted path a user would write in `--set`.
 pub struct Check<'a>(&'a mut Vec<FieldError>);
 
-impl Check<'_> {
+impl<'a> Check<'a> {
+    /// A check that adds its errors to `errs`.
+    pub(crate) fn new(errs: &'a mut Vec<FieldError>) -> Self {
+        Check(errs)
+    }
     /// `v` at `path` must satisfy `ok` (and be finite); `valid` says what is accepted.
     pub fn range(&mut self, path: &str, v: f64, ok: bool, valid: &str) {
         if !ok || !v.is_finite() {
@@ -274,6 +292,71 @@ impl Check<'_> {
     pub fn unit_interval(&mut self, path: &str, v: f64) {
         self.range(path, v, (0.0..1.0).contains(&v), "[0, 1)");
     }
+    /// `v` at `path` may be any finite number; `unit` follows (`" rad/s"`).
+    pub fn finite(&mut self, path: &str, v: f64, unit: &str) {
+        self.range(path, v, true, &format!("finite{unit}"));
+    }
+    /// A relative tolerance at `path`: in (0, 1] ([`RELATIVE_TOLERANCE`]).
+    pub fn relative_tolerance(&mut self, path: &str, v: f64) {
+        self.range(path, v, v > 0.0 && v <= 1.0, RELATIVE_TOLERANCE);
+    }
+    /// A count (an integer field) at `path` in `[lo, hi]`; `valid` says so and why.
+    pub fn count(&mut self, path: &str, n: u64, lo: u64, hi: u64, valid: &str) {
+        if n < lo || n > hi {
+            self.error(path.into(), n.to_string(), valid.into());
+        }
+    }
+    /// A range `(low, high)` at `path`: both finite, `0 < low < high <= hi` (`valid` says so).
+    /// A zero-width range could only pass an exact value. A non-finite end is named by its own
+    /// path (`path.0`, `path.1`).
+    pub fn interval(&mut self, path: &str, (low, high): (f64, f64), hi: f64, valid: &str) {
+        if !low.is_finite() || !high.is_finite() {
+            let (k, v) = if low.is_finite() { (1, high) } else { (0, low) };
+            self.error(format!("{path}.{k}"), format!("{v}"), valid.into());
+        } else if !(low > 0.0 && low < high && high <= hi) {
+            self.error(path.into(), format!("({low}, {high})"), valid.into());
+        }
+    }
+    /// A list at `path` with at least `min` (1 or 2) entries; `what` names them (`"seeds"`).
+    pub fn at_least(&mut self, path: &str, len: usize, min: usize, what: &str) {
+        if len < min {
+            let value = if len == 0 {
+                "[]".to_string()
+            } else {
+                format!("{len} entries")
+            };
+            let n = match min {
+                1 => "one".to_string(),
+                2 => "two".to_string(),
+                n => n.to_string(),
+            };
+            self.error(path.into(), value, format!("at least {n} {what}"));
+        }
+    }
+    /// A list at `path` with at least one entry; `what` names one (`"seed"`).
+    pub fn non_empty(&mut self, path: &str, len: usize, what: &str) {
+        self.at_least(path, len, 1, what);
+    }
+    /// A list of at least `min` values at `path`, each satisfying `ok` (and finite); `valid` says
+    /// what one value may be (`"in [0, 1)"`, `"> 0 Pa s"`). Entries are named `path[k]`.
+    pub fn list(
+        &mut self,
+        path: &str,
+        values: &[f64],
+        min: usize,
+        ok: impl Fn(f64) -> bool,
+        valid: &str,
+    ) {
+        let what = if min == 1 { "value" } else { "values" };
+        self.at_least(path, values.len(), min, &format!("{what}, each {valid}"));
+        for (k, &v) in values.iter().enumerate() {
+            self.range(&format!("{path}[{k}]"), v, ok(v), valid);
+        }
+    }
+    /// A non-empty list of values > 0 at `path`; `unit` follows the bound (`" Pa s"`).
+    pub fn positive_list(&mut self, path: &str, values: &[f64], unit: &str) {
+        self.list(path, values, 1, |v| v > 0.0, &format!("> 0{unit}"));
+    }
     /// A field out of range that the checks above cannot express (a list, a relation).
     pub fn error(&mut self, path: String, value: String, valid: String) {
         self.0.push(FieldError::Range { path, value, valid });
@@ -287,18 +370,42 @@ impl Check<'_> {
     }
 }
 
+/// Adds to `errs` an error for each non-finite number of `bad` (`(path, value)`, from
+/// [`non_finite`]) that no error names yet, and puts the errors about non-finite numbers first
+/// (they cause whatever else they touch), keeping the order within each group.
+pub(crate) fn finite_first(errs: &mut Vec<FieldError>, bad: &[(String, f64)]) {
+    for (path, v) in bad {
+        if !errs.iter().any(|e| related(e.path(), path)) {
+            errs.push(FieldError::Range {
+                path: path.clone(),
+                value: format!("{v}"),
+                valid: "a finite number (NaN and infinities are refused)".into(),
+            });
+        }
+    }
+    errs.sort_by_key(|e| !bad.iter().any(|(p, _)| related(e.path(), p)));
+}
+
+/// A dotted path in one spelling, `[k]` as `.k`.
+fn dotted(p: &str) -> String {
+    p.replace('[', ".").replace(']', "")
+}
+
+/// Whether paths `a` and `b` name the same field, or one holds the other.
+fn related(a: &str, b: &str) -> bool {
+    let (a, b) = (dotted(a), dotted(b));
+    a == b || b.starts_with(&format!("{a}.")) || a.starts_with(&format!("{b}."))
+}
+
 impl Scenario {
     /// All fields outside their valid range, then every top-level setting the case does not
-    /// use but the scenario sets, then the case's own checks.
+    /// use but the scenario sets, then the case's own checks; the errors about a non-finite
+    /// number (NaN, infinity) first, with one for every such number anywhere in the scenario.
     pub fn validate(&self) -> Vec<FieldError> {
         let mut errs = vec![];
         let mut c = Check(&mut errs);
-        c.range(
-            "gravity_m_s2",
-            self.gravity_m_s2.length(),
-            self.gravity_m_s2.is_finite(),
-            "finite m/s^2",
-        );
+        c.finite("gravity_m_s2.0", self.gravity_m_s2.x, " m/s^2");
+        c.finite("gravity_m_s2.1", self.gravity_m_s2.y, " m/s^2");
         let m = &self.material;
         c.positive("material.density_kg_m3", m.density_kg_m3, " kg/m^3");
         c.positive(
@@ -371,6 +478,10 @@ impl Scenario {
             }
         }
         self.setup.validate(self, &mut c);
+        // Every number must be finite, whether or not a check above reads it: a non-finite value
+        // that no check reported is refused here by its path, and the errors about non-finite
+        // values come first (they cause whatever else they touch).
+        finite_first(&mut errs, &finite::non_finite(self));
         errs
     }
 }

@@ -3,10 +3,45 @@
 //! The scenario is converted to a JSON tree, the value at the path replaced, and the tree
 //! converted back, so every field of every case can be overridden without per-field code. Enum
 //! variant wrappers (`setup: RestitutionDry(...)`) are transparent in paths: `setup.radius_m`.
+//!
+//! JSON has no NaN or infinity, but a scenario file may hold them (RON reads `NaN`, `inf`) and a
+//! value may name them (`--set material.density_kg_m3=inf`, `--set 'setup.radii_m=[NaN, 1e-3]'`):
+//! while the scenario is a JSON tree each stands as a marker number, and the scenario read back is
+//! given its non-finite numbers again through RON text, so that validation refuses each one with
+//! its field and valid range (instead of a JSON type error naming some other assignment).
 
 use crate::error::ScenarioError;
-use crate::format::Scenario;
+use crate::format::{non_finite, Scenario};
 use serde_json::Value;
+
+/// Stand-ins of the non-finite numbers in the JSON tree, with their RON spelling: integers below
+/// 2^53 (exact in `f64`) that no scenario is expected to hold as a float.
+const MARKERS: [(f64, &str); 3] = [
+    (9_007_199_254_740_941.0, "NaN"),
+    (9_007_199_254_740_931.0, "inf"),
+    (9_007_199_254_740_921.0, "-inf"),
+];
+
+/// The marker of a non-finite `v`.
+fn marker(v: f64) -> f64 {
+    if v.is_nan() {
+        MARKERS[0].0
+    } else if v > 0.0 {
+        MARKERS[1].0
+    } else {
+        MARKERS[2].0
+    }
+}
+
+/// `text` with the markers spelled as the non-finite numbers they stand for (for messages).
+fn unmark(text: &str) -> String {
+    let mut out = text.to_string();
+    for (m, name) in MARKERS {
+        out = out.replace(&format!("{m:?}"), name);
+        out = out.replace(&format!("{m}"), name);
+    }
+    out
+}
 
 /// Applies `assignments` (each `dotted.path=value`) to the scenario, in order.
 pub fn apply(scenario: &Scenario, assignments: &[String]) -> Result<Scenario, ScenarioError> {
@@ -14,6 +49,14 @@ pub fn apply(scenario: &Scenario, assignments: &[String]) -> Result<Scenario, Sc
         return Ok(scenario.clone());
     }
     let mut tree = serde_json::to_value(scenario).expect("scenario serialises to JSON");
+    // the file's own non-finite numbers (JSON null in the tree) become markers
+    let from_file = non_finite(scenario);
+    for (path, v) in &from_file {
+        if let Some(slot) = find_mut(&mut tree, path) {
+            *slot = Value::from(marker(*v));
+        }
+    }
+    let mut marked = !from_file.is_empty();
     for a in assignments {
         let Some((key, raw)) = a.split_once('=') else {
             return Err(ScenarioError::BadOverride {
@@ -26,18 +69,77 @@ pub fn apply(scenario: &Scenario, assignments: &[String]) -> Result<Scenario, Sc
             key: key.into(),
             suggestions: nearest(&leaf_paths(&serde_json::to_value(scenario).unwrap()), key),
         })?;
-        *slot = parse_value(raw.trim(), slot);
+        let raw = raw.trim();
+        // a bare word for a text field (`description=inf`) is text, not a number
+        let raw = if slot.is_string() && !raw.contains(['(', '[', '{']) {
+            raw.to_string()
+        } else {
+            let (r, m) = mark_non_finite(raw);
+            marked |= m;
+            r
+        };
+        *slot = parse_value(&raw, slot);
         serde_json::from_value::<Scenario>(tree.clone()).map_err(|e| {
             ScenarioError::BadOverride {
                 assignment: a.clone(),
-                message: format!("invalid value for `{key}`: {e}"),
+                message: unmark(&format!("invalid value for `{key}`: {e}")),
             }
         })?;
     }
-    serde_json::from_value(tree).map_err(|e| ScenarioError::BadOverride {
+    let sc: Scenario = serde_json::from_value(tree).map_err(|e| ScenarioError::BadOverride {
         assignment: assignments.join(" "),
-        message: e.to_string(),
+        message: unmark(&e.to_string()),
+    })?;
+    if !marked {
+        return Ok(sc);
+    }
+    restore_non_finite(&sc).ok_or_else(|| ScenarioError::BadOverride {
+        assignment: assignments.join(" "),
+        message: "a value is not a finite number (NaN and infinities are refused)".into(),
     })
+}
+
+/// `raw` with each token outside quotes that reads as a non-finite number (`NaN`, `inf`,
+/// `-inf`, `infinity`, any case) replaced by its marker, and whether there was one.
+fn mark_non_finite(raw: &str) -> (String, bool) {
+    let mut out = String::with_capacity(raw.len());
+    let mut token = String::new();
+    let mut quoted = false;
+    let mut any = false;
+    let mut flush = |token: &mut String, out: &mut String| {
+        match token.parse::<f64>() {
+            Ok(v) if !v.is_finite() => {
+                out.push_str(&format!("{:?}", marker(v)));
+                any = true;
+            }
+            _ => out.push_str(token),
+        }
+        token.clear();
+    };
+    for ch in raw.chars() {
+        if quoted {
+            out.push(ch);
+            quoted = ch != '"';
+        } else if ch == '"' || ch.is_whitespace() || "()[]{},:".contains(ch) {
+            flush(&mut token, &mut out);
+            out.push(ch);
+            quoted = ch == '"';
+        } else {
+            token.push(ch);
+        }
+    }
+    flush(&mut token, &mut out);
+    (out, any)
+}
+
+/// The scenario with its markers made non-finite again, through RON text (which has `NaN` and
+/// `inf`); None if RON cannot carry it back (it always can for the scenario's types).
+fn restore_non_finite(sc: &Scenario) -> Option<Scenario> {
+    let mut text = ron::to_string(sc).ok()?;
+    for (m, name) in MARKERS {
+        text = text.replace(&format!("{m:?}"), name);
+    }
+    ron::from_str(&text).ok()
 }
 
 /// Parses a command-line value: JSON first (numbers, booleans, arrays, null), RON enum variants
@@ -187,4 +289,51 @@ fn nearest(paths: &[String], key: &str) -> String {
         .map(|(_, p)| p.as_str())
         .collect::<Vec<_>>()
         .join(", ")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn non_finite_tokens_are_marked_outside_quotes() {
+        let (s, any) = mark_non_finite("[NaN, 1e-3, -inf, Infinity]");
+        assert!(any);
+        assert_eq!(
+            s,
+            "[9007199254740941.0, 1e-3, 9007199254740921.0, 9007199254740931.0]"
+        );
+        let (s, any) = mark_non_finite("Rate(flow_rate_m3_s: nan, initial_pressure_pa: 6e6)");
+        assert!(
+            any && s.contains("flow_rate_m3_s: 9007199254740941.0"),
+            "{s}"
+        );
+        assert_eq!(mark_non_finite("\"inf\""), ("\"inf\"".to_string(), false));
+        assert_eq!(mark_non_finite("Sphere"), ("Sphere".to_string(), false));
+        assert_eq!(
+            unmark("floating point `9007199254740931.0`"),
+            "floating point `inf`"
+        );
+    }
+
+    #[test]
+    fn every_shipped_scenario_survives_the_ron_round_trip() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+        let mut n = 0;
+        for entry in std::fs::read_dir(dir).unwrap() {
+            let p = entry.unwrap().path();
+            if p.extension().is_some_and(|e| e == "ron") {
+                let text = std::fs::read_to_string(&p).unwrap();
+                let sc = crate::parse(&text, &p.display().to_string()).unwrap();
+                assert_eq!(
+                    restore_non_finite(&sc).as_ref(),
+                    Some(&sc),
+                    "{}",
+                    p.display()
+                );
+                n += 1;
+            }
+        }
+        assert!(n >= 14);
+    }
 }

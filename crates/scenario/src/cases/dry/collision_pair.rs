@@ -29,9 +29,9 @@ pub struct CollisionPair {
     pub impact_angle_deg: f64,
     /// Initial spins of the two particles, rad/s.
     pub spins_rad_s: (f64, f64),
-    /// Allowed relative error of linear and angular momentum (> 0).
+    /// Allowed relative error of linear and angular momentum, in (0, 1].
     pub momentum_tolerance: f64,
-    /// Allowed error of the energy balance, relative to the initial kinetic energy (> 0).
+    /// Allowed error of the energy balance, relative to the initial kinetic energy, in (0, 1].
     pub energy_tolerance: f64,
 }
 
@@ -57,20 +57,10 @@ impl Case for CollisionPair {
             (0.0..90.0).contains(&self.impact_angle_deg),
             "[0, 90) degrees",
         );
-        c.range(
-            "setup.spins_rad_s.0",
-            self.spins_rad_s.0,
-            true,
-            "finite rad/s",
-        );
-        c.range(
-            "setup.spins_rad_s.1",
-            self.spins_rad_s.1,
-            true,
-            "finite rad/s",
-        );
-        c.positive("setup.momentum_tolerance", self.momentum_tolerance, "");
-        c.positive("setup.energy_tolerance", self.energy_tolerance, "");
+        c.finite("setup.spins_rad_s.0", self.spins_rad_s.0, " rad/s");
+        c.finite("setup.spins_rad_s.1", self.spins_rad_s.1, " rad/s");
+        c.relative_tolerance("setup.momentum_tolerance", self.momentum_tolerance);
+        c.relative_tolerance("setup.energy_tolerance", self.energy_tolerance);
     }
     fn run(&self, sc: &Scenario, ctx: &mut CaseContext) -> Result<CaseOutcome, ScenarioError> {
         run(sc, self, ctx)

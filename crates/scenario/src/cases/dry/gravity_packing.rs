@@ -18,7 +18,7 @@
 
 use crate::cases::{dry, new_state, perp, Case, CaseContext};
 use crate::error::ScenarioError;
-use crate::format::{Check, Scenario, TopLevel};
+use crate::format::{Check, Scenario, TopLevel, MAX_PARTICLES};
 use crate::report::{CaseOutcome, Metric, Series, MAX_SERIES_POINTS};
 use hfdem_core::ParticleShape;
 use hfdem_core::{fingerprint, DVec2, ParticleSpec, State, Wall};
@@ -29,7 +29,7 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GravityPacking {
-    /// Number of particles (>= 1).
+    /// Number of particles, 1 to `format::MAX_PARTICLES` (1e7).
     pub count: usize,
     /// Smallest radius R, m (> 0).
     pub min_radius_m: f64,
@@ -42,11 +42,12 @@ pub struct GravityPacking {
     /// Settling time, s (> 0).
     pub settle_time_s: f64,
     /// The run stops early once the kinetic energy per particle is below this fraction of
-    /// `m_mean g R_mean` (> 0).
+    /// `m_mean g R_mean`, in (0, 1]; also the tolerance of the residual-energy metric.
     pub rest_energy_ratio: f64,
-    /// Literature range of the packing fraction, (low, high).
+    /// Literature range of the packing fraction, (low, high), `0 < low < high <= 1`.
     pub packing_fraction_range: (f64, f64),
-    /// Literature range of the mean coordination number of non-rattlers, (low, high).
+    /// Literature range of the mean coordination number of non-rattlers, (low, high),
+    /// `0 < low < high <= 6`.
     pub coordination_range: (f64, f64),
 }
 
@@ -65,7 +66,13 @@ impl Case for GravityPacking {
         super::unused_note(block)
     }
     fn validate(&self, sc: &Scenario, c: &mut Check) {
-        c.range("setup.count", self.count as f64, self.count >= 1, ">= 1");
+        c.count(
+            "setup.count",
+            self.count as u64,
+            1,
+            MAX_PARTICLES as u64,
+            &format!("1 to {MAX_PARTICLES} particles (more would not fit a workstation's memory)"),
+        );
         c.positive("setup.min_radius_m", self.min_radius_m, " m");
         c.range(
             "setup.max_radius_m",
@@ -80,20 +87,23 @@ impl Case for GravityPacking {
             "> 2",
         );
         c.positive("setup.settle_time_s", self.settle_time_s, " s");
-        c.positive("setup.rest_energy_ratio", self.rest_energy_ratio, "");
-        let (a, b) = self.packing_fraction_range;
         c.range(
-            "setup.packing_fraction_range",
-            a,
-            a > 0.0 && b >= a && b <= 1.0,
-            "0 < low <= high <= 1",
+            "setup.rest_energy_ratio",
+            self.rest_energy_ratio,
+            self.rest_energy_ratio > 0.0 && self.rest_energy_ratio <= 1.0,
+            "(0, 1]: a settling bed never reaches 0, and at 1 the particles still move at about sqrt(2 g R)",
         );
-        let (a, b) = self.coordination_range;
-        c.range(
+        c.interval(
+            "setup.packing_fraction_range",
+            self.packing_fraction_range,
+            1.0,
+            "0 < low < high <= 1",
+        );
+        c.interval(
             "setup.coordination_range",
-            a,
-            a > 0.0 && b >= a,
-            "0 < low <= high",
+            self.coordination_range,
+            6.0,
+            "0 < low < high <= 6 (the mean coordination of a 2D disk packing is below 6)",
         );
         c.range(
             "gravity_m_s2",

@@ -26,7 +26,7 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RestitutionDry {
-    /// Damping ratios to sweep, each in [0, 1).
+    /// Damping ratios to sweep (at least one), each in [0, 1).
     pub damping_ratios: Vec<f64>,
     /// Particle radius, m (> 0).
     pub radius_m: f64,
@@ -34,7 +34,7 @@ pub struct RestitutionDry {
     pub shape: ParticleShape,
     /// Drop height above the wall, m (> 0): impact speed sqrt(2 g h).
     pub drop_height_m: f64,
-    /// Relative error allowed on e for each damping ratio (> 0).
+    /// Relative error allowed on e for each damping ratio, in (0, 1].
     pub tolerance: f64,
 }
 
@@ -61,19 +61,16 @@ impl Case for RestitutionDry {
                 ),
             );
         }
-        if self.damping_ratios.is_empty() {
-            c.error(
-                "setup.damping_ratios".into(),
-                "[]".into(),
-                "at least one value in [0, 1)".into(),
-            );
-        }
-        for (k, &b) in self.damping_ratios.iter().enumerate() {
-            c.unit_interval(&format!("setup.damping_ratios[{k}]"), b);
-        }
+        c.list(
+            "setup.damping_ratios",
+            &self.damping_ratios,
+            1,
+            |b| (0.0..1.0).contains(&b),
+            "in [0, 1)",
+        );
         c.positive("setup.radius_m", self.radius_m, " m");
         c.positive("setup.drop_height_m", self.drop_height_m, " m");
-        c.positive("setup.tolerance", self.tolerance, "");
+        c.relative_tolerance("setup.tolerance", self.tolerance);
         c.range(
             "gravity_m_s2",
             sc.gravity_m_s2.length(),

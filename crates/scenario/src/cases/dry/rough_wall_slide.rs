@@ -34,11 +34,12 @@ pub struct RoughWallSlide {
     pub shape: ParticleShape,
     /// Initial down-slope speed with zero spin (so it first slides), m/s (>= 0).
     pub initial_speed_m_s: f64,
-    /// Length of each polyline segment, m (> 0).
+    /// Length of each polyline segment, m (> 0, and long enough that the wall over the whole
+    /// travel has at most [`MAX_WALL_SEGMENTS`] segments).
     pub segment_length_m: f64,
     /// Simulated time, s (> 0).
     pub duration_s: f64,
-    /// Relative error allowed on each acceleration (> 0).
+    /// Relative error allowed on each acceleration, in (0, 1].
     pub tolerance: f64,
 }
 
@@ -69,9 +70,23 @@ impl Case for RoughWallSlide {
             self.initial_speed_m_s >= 0.0,
             ">= 0 m/s",
         );
-        c.positive("setup.segment_length_m", self.segment_length_m, " m");
         c.positive("setup.duration_s", self.duration_s, " s");
-        c.positive("setup.tolerance", self.tolerance, "");
+        // the wall is one polyline over the whole travel, so its vertex count is bounded
+        let g = sc.gravity_m_s2.length();
+        let wall_m = self.initial_speed_m_s * self.duration_s
+            + 0.5 * g * self.duration_s.powi(2)
+            + 20.0 * self.radius_m;
+        let shortest = wall_m / MAX_WALL_SEGMENTS;
+        c.range(
+            "setup.segment_length_m",
+            self.segment_length_m,
+            self.segment_length_m > 0.0
+                && (self.segment_length_m >= shortest || !shortest.is_finite()),
+            &format!(
+                "> 0 m, and >= {shortest:.4e} m: the wall covers the travel v0 T + g T^2 / 2 + 20 r = {wall_m:.4e} m in at most {MAX_WALL_SEGMENTS:e} segments (or shorten setup.duration_s)"
+            ),
+        );
+        c.relative_tolerance("setup.tolerance", self.tolerance);
         c.range(
             "gravity_m_s2",
             sc.gravity_m_s2.length(),
@@ -92,6 +107,10 @@ impl Case for RoughWallSlide {
         run(sc, self, ctx)
     }
 }
+
+/// The most segments of the inclined wall (a polyline of one segment per `segment_length_m`
+/// over the whole travel): a million segments, some tens of MB with the wall's BVH.
+pub const MAX_WALL_SEGMENTS: f64 = 1e6;
 
 /// Runs the slide and the roll.
 pub fn run(

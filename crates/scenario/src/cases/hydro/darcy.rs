@@ -11,7 +11,7 @@ use crate::cases::lab::{genesis_for, resolve_rock, specimen_path};
 use crate::cases::lab::{lab_checks, LabSpecimens, Rock};
 use crate::cases::{pipeline_error, Case, CaseContext};
 use crate::error::ScenarioError;
-use crate::format::{Check, Scenario, TopLevel};
+use crate::format::{Check, Scenario, TopLevel, MAX_PARTICLES};
 use crate::report::{CaseOutcome, CurveStyle, Figure, Metric};
 use hfdem_bonds::{install_bonds, specimen::HexBlock, InstallOptions};
 use hfdem_core::{
@@ -27,9 +27,9 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct HexCheck {
-    /// Disks per row (>= 8).
+    /// Disks per row (>= 8; columns x rows <= `format::MAX_PARTICLES`).
     pub columns: usize,
-    /// Rows (>= 4).
+    /// Rows (>= 4; columns x rows <= `format::MAX_PARTICLES`).
     pub rows: usize,
     /// Disk radius, m (> 0).
     pub radius_m: f64,
@@ -52,15 +52,16 @@ pub struct DarcyPermeability {
     /// unless left at its default).
     #[serde(default)]
     pub fluid: hfdem_hydro::FluidParams,
-    /// Initial apertures w0 to test, m (each > 0).
+    /// Initial apertures w0 to test, m (at least one, each in (0, 1e-3]).
     pub apertures_m: Vec<f64>,
     /// Inlet minus outlet pressure, Pa (> 0); flow from left to right, top and bottom sealed.
     pub pressure_difference_pa: f64,
     /// The exact check.
     pub hex: HexCheck,
-    /// Relative tolerance of the hexagonal packing's permeability against its closed form (> 0).
+    /// Relative tolerance of the hexagonal packing's permeability against its closed form, in
+    /// (0, 1].
     pub hex_tolerance: f64,
-    /// Largest relative mass-balance error (> 0).
+    /// Largest relative mass-balance error, in (0, 1].
     pub mass_tolerance: f64,
 }
 
@@ -84,41 +85,39 @@ impl Case for DarcyPermeability {
                 "setup.fluid.initial_aperture_m: the darcy-permeability case replaces it by each of setup.apertures_m; remove it".into(),
             );
         }
-        if self.apertures_m.is_empty() {
-            c.error(
-                "setup.apertures_m".into(),
-                "[]".into(),
-                "at least one aperture > 0 m".into(),
-            );
-        }
-        for (k, &w) in self.apertures_m.iter().enumerate() {
-            c.range(
-                &format!("setup.apertures_m[{k}]"),
-                w,
-                w > 0.0 && w <= 1e-3,
-                "(0, 1e-3] m",
-            );
-        }
+        c.list(
+            "setup.apertures_m",
+            &self.apertures_m,
+            1,
+            |w| w > 0.0 && w <= 1e-3,
+            "in (0, 1e-3] m",
+        );
         c.positive(
             "setup.pressure_difference_pa",
             self.pressure_difference_pa,
             " Pa",
         );
-        c.range(
+        // the hexagonal packing holds columns x rows disks, at most MAX_PARTICLES
+        let most = MAX_PARTICLES as u64;
+        let columns = self.hex.columns as u64;
+        c.count(
             "setup.hex.columns",
-            self.hex.columns as f64,
-            self.hex.columns >= 8,
-            ">= 8",
+            columns,
+            8,
+            most / 4,
+            &format!("8 to {} (columns x rows <= {most} disks)", most / 4),
         );
-        c.range(
+        let rows_most = most / columns.max(8);
+        c.count(
             "setup.hex.rows",
-            self.hex.rows as f64,
-            self.hex.rows >= 4,
-            ">= 4",
+            self.hex.rows as u64,
+            4,
+            rows_most,
+            &format!("4 to {rows_most} (columns x rows <= {most} disks)"),
         );
         c.positive("setup.hex.radius_m", self.hex.radius_m, " m");
-        c.positive("setup.hex_tolerance", self.hex_tolerance, "");
-        c.positive("setup.mass_tolerance", self.mass_tolerance, "");
+        c.relative_tolerance("setup.hex_tolerance", self.hex_tolerance);
+        c.relative_tolerance("setup.mass_tolerance", self.mass_tolerance);
     }
     fn run(&self, sc: &Scenario, ctx: &mut CaseContext) -> Result<CaseOutcome, ScenarioError> {
         run(sc, self, ctx)

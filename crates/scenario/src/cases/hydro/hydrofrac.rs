@@ -12,16 +12,16 @@
 
 use super::{
     arms, crack_axis, crack_map, extent_along, final_fingerprint, fluid_param_checks, inject,
-    stress_map, tensile_strength, tip_speed, Injection, TensionSource,
+    injection_checks, stress_map, tensile_strength, tip_speed, update_checks, Injection,
+    TensionSource,
 };
-use crate::cases::lab::{lab_checks, LabSpecimens, Rock};
+use crate::cases::lab::{lab_checks, specimen_checks, LabSpecimens, Rock};
 use crate::cases::{Case, CaseContext};
 use crate::error::ScenarioError;
 use crate::format::{Check, Scenario, TopLevel};
 use crate::report::{CaseOutcome, Metric, OutputFile, Series, MAX_SERIES_POINTS};
 use hfdem_bonds::write_crack_csv;
 use hfdem_core::CrackKind;
-use hfdem_core::DVec2;
 use serde::{Deserialize, Serialize};
 
 /// `hydrofrac` parameters.
@@ -553,21 +553,9 @@ pub(crate) fn hydrofrac_checks(c: &mut Check, path: &str, s: &Hydrofrac) {
         s.sigma_min_pa > 0.0 && s.sigma_min_pa <= s.sigma_max_pa,
         "(0, sigma_max_pa] Pa",
     );
+    update_checks(c, &format!("{path}.update"), s.update);
     if let Some(loading) = &s.injection {
-        let mut hp = hfdem_hydro::HydroParams::new(s.fluid.clone());
-        hp.borehole = Some(hfdem_hydro::Borehole {
-            centre_m: DVec2::ZERO,
-            loading: loading.clone(),
-        });
-        if let Err(msg) = hp.validate() {
-            if msg.starts_with("borehole") {
-                c.error(
-                    format!("{path}.injection"),
-                    msg.clone(),
-                    "see the message".into(),
-                );
-            }
-        }
+        injection_checks(c, &format!("{path}.injection"), loading);
     }
     if let Some(t) = s.max_injection_time_s {
         c.positive(&format!("{path}.max_injection_time_s"), t, " s");
@@ -603,13 +591,7 @@ pub(crate) fn hydrofrac_checks(c: &mut Check, path: &str, s: &Hydrofrac) {
             strain_rate_1_s,
             grip_depth_radii,
         } => {
-            if specimen.seeds.is_empty() {
-                c.error(
-                    format!("{path}.tension.specimen.seeds"),
-                    "[]".into(),
-                    "at least one seed".into(),
-                );
-            }
+            specimen_checks(c, &format!("{path}.tension.specimen"), specimen);
             c.positive(
                 &format!("{path}.tension.strain_rate_1_s"),
                 *strain_rate_1_s,
@@ -639,12 +621,7 @@ pub(crate) fn hydrofrac_checks(c: &mut Check, path: &str, s: &Hydrofrac) {
         );
     }
     if let Some(tol) = s.breakdown_tolerance {
-        c.range(
-            &format!("{path}.breakdown_tolerance"),
-            tol,
-            tol > 0.0 && tol <= 1.0,
-            "(0, 1]",
-        );
+        c.relative_tolerance(&format!("{path}.breakdown_tolerance"), tol);
     }
     if let Some(tol) = s.orientation_tolerance_deg {
         c.range(

@@ -26,15 +26,16 @@ pub struct HydrofracLoadingRate {
     /// The case each rate runs with a ramp of its own (`injection`, `max_injection_time_s`, the
     /// tolerances, `poisson_ratio` and `biot_coefficient` are refused here).
     pub base: Hydrofrac,
-    /// Strain rates, 1/s (each > 0).
+    /// Strain rates, 1/s (at least one, each > 0).
     pub strain_rates_1_s: Vec<f64>,
-    /// Pressure at the start of each ramp, Pa (>= 0).
+    /// Pressure at the start of each ramp, Pa (0 ..= 1e10).
     pub ramp_start_pa: f64,
     /// Young's modulus of the rock (the `ucs` case's), Pa (> 0): `dP/dt = E eps_dot`.
     pub young_modulus_pa: f64,
     /// Fracture toughness K_Ic for Kipp et al. (1980), Pa m^0.5 (> 0).
     pub fracture_toughness_pa_m05: f64,
-    /// The study's initiation pressures `(rate, P)`, 1/s and Pa.
+    /// The study's initiation pressures `(rate, P)`, 1/s and Pa (at least one, each > 0; a rate
+    /// that is not run is drawn, not compared).
     pub reference_pressures: Vec<(f64, f64)>,
 }
 
@@ -61,21 +62,13 @@ impl Case for HydrofracLoadingRate {
                 (Field::BiotCoefficient, "it compares with Kirsch and Kipp et al., not Haimson-Fairhurst"),
             ],
         );
-        if self.strain_rates_1_s.is_empty() {
-            c.error(
-                "setup.strain_rates_1_s".into(),
-                "[]".into(),
-                "at least one rate > 0 1/s".into(),
-            );
-        }
-        for (k, &r) in self.strain_rates_1_s.iter().enumerate() {
-            c.positive(&format!("setup.strain_rates_1_s[{k}]"), r, " 1/s");
-        }
+        c.positive_list("setup.strain_rates_1_s", &self.strain_rates_1_s, " 1/s");
+        // each rate's ramp starts here: the borehole pressure range of the pore-network stage
         c.range(
             "setup.ramp_start_pa",
             self.ramp_start_pa,
-            self.ramp_start_pa >= 0.0,
-            ">= 0 Pa",
+            (0.0..=1e10).contains(&self.ramp_start_pa),
+            "0 ..= 1e10 Pa",
         );
         c.positive("setup.young_modulus_pa", self.young_modulus_pa, " Pa");
         c.positive(
@@ -83,6 +76,15 @@ impl Case for HydrofracLoadingRate {
             self.fracture_toughness_pa_m05,
             " Pa m^0.5",
         );
+        c.non_empty(
+            "setup.reference_pressures",
+            self.reference_pressures.len(),
+            "(rate, pressure) pair of the study's initiation pressures, each > 0",
+        );
+        for (k, &(rate, p)) in self.reference_pressures.iter().enumerate() {
+            c.positive(&format!("setup.reference_pressures[{k}].0"), rate, " 1/s");
+            c.positive(&format!("setup.reference_pressures[{k}].1"), p, " Pa");
+        }
     }
     fn run(&self, sc: &Scenario, ctx: &mut CaseContext) -> Result<CaseOutcome, ScenarioError> {
         run_loading_rate(sc, self, ctx)

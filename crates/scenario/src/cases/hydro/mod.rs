@@ -17,7 +17,9 @@ use crate::error::ScenarioError;
 use crate::format::{Check, Scenario, TopLevel};
 use crate::report::{Colour, MapFigure, MapSegment};
 use hfdem_core::{fingerprint, Crack, CrackKind, DVec2, Pipeline, State};
-use hfdem_hydro::{Borehole, Boundaries, DomainView, HydroParams, HydroReadout, PoreNetwork};
+use hfdem_hydro::{
+    Borehole, BoreholeLoading, Boundaries, DomainView, HydroParams, HydroReadout, PoreNetwork,
+};
 pub use hfdem_lab::{
     arms, crack_axis, extent_along, most_compressive, particle_stresses, tip_speed,
 };
@@ -45,18 +47,66 @@ pub enum TensionSource {
     },
 }
 
-/// The fluid block of a hydraulic case, through the stage's own range checks.
+/// The fluid block of a hydraulic case at `path`, through the stage's own range checks.
 pub(crate) fn fluid_param_checks(c: &mut Check, path: &str, f: &hfdem_hydro::FluidParams) {
     let p = hfdem_hydro::HydroParams::new(f.clone());
     if let Err(msg) = p.validate() {
-        // the stage's message names the field (`fluid.x = v is outside ...`)
-        let (field, rest) = msg.split_once(" = ").unwrap_or((&msg, ""));
-        let field = field.trim_start_matches("fluid.");
-        let (value, valid) = rest
-            .split_once(" is outside the valid range ")
-            .unwrap_or((rest, ""));
-        c.error(format!("{path}.{field}"), value.into(), valid.into());
+        stage_error(c, &msg, "fluid", path);
     }
+}
+
+/// The fluid update scheme at `path` (`setup.update`), through the stage's range checks.
+pub(crate) fn update_checks(c: &mut Check, path: &str, update: hfdem_hydro::FluidUpdate) {
+    let mut p = hfdem_hydro::HydroParams::new(hfdem_hydro::FluidParams::default());
+    p.update = update;
+    if let Err(msg) = p.validate() {
+        stage_error(c, &msg, "update", path);
+    }
+}
+
+/// The borehole loading at `path` (`setup.injection`): the stages of a `Staged` loading (at
+/// least one, each `until_s` later than the one before, the first after 0), then the stage's
+/// range checks.
+pub(crate) fn injection_checks(c: &mut Check, path: &str, loading: &BoreholeLoading) {
+    if let BoreholeLoading::Staged { stages } = loading {
+        c.non_empty(&format!("{path}.stages"), stages.len(), "stage");
+        if stages.is_empty() {
+            return;
+        }
+        let mut before = 0.0;
+        for (k, st) in stages.iter().enumerate() {
+            c.range(
+                &format!("{path}.stages[{k}].until_s"),
+                st.until_s,
+                st.until_s > before,
+                &format!("> {before} s (later than the stage before; the first after 0)"),
+            );
+            if st.until_s.is_finite() {
+                before = st.until_s.max(before);
+            }
+        }
+    }
+    let mut p = hfdem_hydro::HydroParams::new(hfdem_hydro::FluidParams::default());
+    p.borehole = Some(Borehole {
+        centre_m: DVec2::ZERO,
+        loading: loading.clone(),
+    });
+    if let Err(msg) = p.validate() {
+        stage_error(c, &msg, "borehole", path);
+    }
+}
+
+/// A message of the pore-network stage's `HydroParams::validate`, `from.x = v is outside the
+/// valid range lo ..= hi`, as the error of the field `path.x`.
+fn stage_error(c: &mut Check, msg: &str, from: &str, path: &str) {
+    let (field, rest) = msg.split_once(" = ").unwrap_or((msg, ""));
+    let field = field.strip_prefix(from).unwrap_or(field);
+    let (value, valid) = match rest.split_once(" is outside the valid range ") {
+        Some((value, range)) => (value.to_string(), range.to_string()),
+        // a relation the stage checks (a stage later than the one before): its whole message
+        None => (rest.to_string(), msg.to_string()),
+    };
+    c.error(format!("{path}{field}"), value, valid);
 }
 
 /// What a hydraulic case does instead of the top-level block it does not use: as the lab

@@ -19,9 +19,9 @@ pub struct HydrofracViscosity {
     /// The case each point runs (`fluid.viscosity_pa_s` and `fluid.initial_aperture_m` are
     /// replaced by each point's and refused here, as is `breakdown_tolerance` and `orientation_tolerance_deg`).
     pub base: Hydrofrac,
-    /// Viscosities, Pa s (each > 0).
+    /// Viscosities, Pa s (at least one, each in 1e-12 ..= 1e4).
     pub viscosities_pa_s: Vec<f64>,
-    /// Initial apertures w0, m (each >= 0).
+    /// Initial apertures w0, m (at least one, each in 0 ..= 1e-3).
     pub apertures_m: Vec<f64>,
 }
 
@@ -74,33 +74,20 @@ impl Case for HydrofracViscosity {
                 format!("setup.base.fluid.initial_aperture_m: the {} case replaces it by each of setup.apertures_m; remove it", Self::KIND),
             );
         }
-        if self.viscosities_pa_s.is_empty() || self.apertures_m.is_empty() {
-            c.error(
-                "setup.viscosities_pa_s".into(),
-                format!(
-                    "{} x {}",
-                    self.viscosities_pa_s.len(),
-                    self.apertures_m.len()
-                ),
-                "at least one viscosity and one aperture".into(),
-            );
-        }
-        for (k, &m) in self.viscosities_pa_s.iter().enumerate() {
-            c.range(
-                &format!("setup.viscosities_pa_s[{k}]"),
-                m,
-                (1e-12..=1e4).contains(&m),
-                "1e-12 ..= 1e4 Pa s",
-            );
-        }
-        for (k, &w) in self.apertures_m.iter().enumerate() {
-            c.range(
-                &format!("setup.apertures_m[{k}]"),
-                w,
-                (0.0..=1e-3).contains(&w),
-                "0 ..= 1e-3 m",
-            );
-        }
+        c.list(
+            "setup.viscosities_pa_s",
+            &self.viscosities_pa_s,
+            1,
+            |m| (1e-12..=1e4).contains(&m),
+            "in 1e-12 ..= 1e4 Pa s",
+        );
+        c.list(
+            "setup.apertures_m",
+            &self.apertures_m,
+            1,
+            |w| (0.0..=1e-3).contains(&w),
+            "in 0 ..= 1e-3 m",
+        );
     }
     fn run(&self, sc: &Scenario, ctx: &mut CaseContext) -> Result<CaseOutcome, ScenarioError> {
         run_viscosity(sc, self, ctx)

@@ -42,16 +42,13 @@ impl Case for Biaxial {
     fn validate(&self, _sc: &Scenario, c: &mut Check) {
         lab_checks(c, "setup", &self.rock, &self.specimen);
         c.positive("setup.strain_rate_1_s", self.strain_rate_1_s, " 1/s");
-        if self.confinements_pa.len() < 2 {
-            c.error(
-                "setup.confinements_pa".into(),
-                format!("{} values", self.confinements_pa.len()),
-                "at least two confinements (the Mohr-Coulomb fit needs them)".into(),
-            );
-        }
-        for (k, &p) in self.confinements_pa.iter().enumerate() {
-            c.positive(&format!("setup.confinements_pa[{k}]"), p, " Pa");
-        }
+        c.list(
+            "setup.confinements_pa",
+            &self.confinements_pa,
+            2,
+            |p| p > 0.0,
+            "> 0 Pa (the Mohr-Coulomb fit needs two)",
+        );
     }
     fn run(&self, sc: &Scenario, ctx: &mut CaseContext) -> Result<CaseOutcome, ScenarioError> {
         run(sc, self, ctx)

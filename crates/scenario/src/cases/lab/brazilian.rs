@@ -19,7 +19,7 @@
 use super::{genesis_for, lab_checks, outcome_from, specimen_path, LabSpecimens, Rock};
 use crate::cases::{with_lab, Case, CaseContext};
 use crate::error::ScenarioError;
-use crate::format::{Check, Scenario, TopLevel};
+use crate::format::{Check, Scenario, TopLevel, MAX_PARTICLES};
 use crate::report::{CaseOutcome, CurveStyle, Figure, Metric, OutputFile};
 pub use hfdem_lab::{
     brazilian_test, hondros_factor, BrazilianResult, FAILED_FRACTION, FAILED_OVER, JAW_DEPTH_RADII,
@@ -42,7 +42,8 @@ pub struct Brazilian {
     pub rock_file: Option<String>,
     /// The specimens (the genesis box is replaced by a square of each diameter).
     pub specimen: LabSpecimens,
-    /// Disk diameters D, m (each > 8 R_max); the size effect is fitted over D / R_mean.
+    /// Disk diameters D, m (at least one, each in (8 R_max, D_max], D_max the side of a square
+    /// that holds `format::MAX_PARTICLES` disks); the size effect is fitted over D / R_mean.
     pub diameters_m: Vec<f64>,
     /// Platen closing rate over the diameter, 1/s (> 0).
     pub strain_rate_1_s: f64,
@@ -63,21 +64,19 @@ impl Case for Brazilian {
         lab_checks(c, "setup", &self.rock, &self.specimen);
         c.positive("setup.strain_rate_1_s", self.strain_rate_1_s, " 1/s");
         let rmax = self.specimen.genesis.radii.max_radius_m();
-        if self.diameters_m.is_empty() {
-            c.error(
-                "setup.diameters_m".into(),
-                "[]".into(),
-                "at least one diameter".into(),
-            );
-        }
-        for (k, &d) in self.diameters_m.iter().enumerate() {
-            c.range(
-                &format!("setup.diameters_m[{k}]"),
-                d,
-                d > 8.0 * rmax,
-                &format!("> 8 R_max = {:.4e} m", 8.0 * rmax),
-            );
-        }
+        // each disk is cut from a square genesis box of side D, which holds at most
+        // MAX_PARTICLES disks
+        let d_max = super::max_box_area_m2(&self.specimen.genesis).sqrt();
+        c.list(
+            "setup.diameters_m",
+            &self.diameters_m,
+            1,
+            |d| d > 8.0 * rmax && d <= d_max,
+            &format!(
+                "in (8 R_max, D_max] = ({:.4e}, {d_max:.4e}] m (a square of side D_max holds at least {MAX_PARTICLES} disks)",
+                8.0 * rmax
+            ),
+        );
         if self.diameters_m.len() > 1 && !self.specimen.file.contains("{d}") {
             c.error(
                 "setup.specimen.file".into(),
@@ -88,6 +87,11 @@ impl Case for Brazilian {
         if let Some(e) = self.young_modulus_pa {
             c.positive("setup.young_modulus_pa", e, " Pa");
         }
+        c.finite(
+            "setup.reference_size_exponent",
+            self.reference_size_exponent,
+            "",
+        );
     }
     fn run(&self, sc: &Scenario, ctx: &mut CaseContext) -> Result<CaseOutcome, ScenarioError> {
         run(sc, self, ctx)

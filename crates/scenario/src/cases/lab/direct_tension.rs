@@ -37,7 +37,7 @@ pub struct DirectTension {
     pub grip_depth_radii: f64,
     /// The reference ratio `sigma_t / sigma_c` (the thesis: 4.37 MPa from 10 MPa, 0.437).
     pub reference_ratio: f64,
-    /// Relative tolerance of the mean ratio against the reference (> 0).
+    /// Relative tolerance of the mean ratio against the reference, in (0, 1].
     pub tolerance: f64,
 }
 
@@ -52,7 +52,7 @@ impl Case for DirectTension {
         c.positive("setup.strain_rate_1_s", self.strain_rate_1_s, " 1/s");
         c.positive("setup.grip_depth_radii", self.grip_depth_radii, "");
         c.positive("setup.reference_ratio", self.reference_ratio, "");
-        c.positive("setup.tolerance", self.tolerance, "");
+        c.relative_tolerance("setup.tolerance", self.tolerance);
     }
     fn run(&self, sc: &Scenario, ctx: &mut CaseContext) -> Result<CaseOutcome, ScenarioError> {
         run(sc, self, ctx)

@@ -13,7 +13,8 @@ pub mod ucs;
 
 use super::CaseContext;
 use crate::error::ScenarioError;
-use crate::format::{Check, TopLevel};
+use crate::format::{Check, FieldError, TopLevel, MAX_PARTICLES};
+use crate::Origin;
 pub use hfdem_lab::{Rock, TestResult};
 use hfdem_specimen::GenesisParams;
 use serde::{Deserialize, Serialize};
@@ -53,76 +54,114 @@ impl LabSpecimens {
     }
 }
 
-/// The rock, genesis and seeds of a lab case.
+/// The rock, genesis and seeds of a lab case (`prefix.rock`, `prefix.specimen`).
 pub(crate) fn lab_checks(c: &mut Check, prefix: &str, rock: &Rock, sp: &LabSpecimens) {
+    rock_checks(c, &format!("{prefix}.rock"), rock);
+    specimen_checks(c, &format!("{prefix}.specimen"), sp);
+}
+
+/// `path.name`, or `name` for an empty `path` (a rock file's own fields).
+fn join(path: &str, name: &str) -> String {
+    if path.is_empty() {
+        name.to_string()
+    } else {
+        format!("{path}.{name}")
+    }
+}
+
+/// The fields of a rock at `path` (`setup.rock`; empty for a rock file).
+pub(crate) fn rock_checks(c: &mut Check, path: &str, rock: &Rock) {
     c.positive(
-        &format!("{prefix}.rock.contact_modulus_pa"),
+        &join(path, "contact_modulus_pa"),
         rock.contact_modulus_pa,
         " Pa",
     );
     c.positive(
-        &format!("{prefix}.rock.contact_stiffness_ratio"),
+        &join(path, "contact_stiffness_ratio"),
         rock.contact_stiffness_ratio,
         "",
     );
     c.range(
-        &format!("{prefix}.rock.friction"),
+        &join(path, "friction"),
         rock.friction,
         rock.friction >= 0.0,
         ">= 0",
     );
-    c.positive(
-        &format!("{prefix}.rock.density_kg_m3"),
-        rock.density_kg_m3,
-        " kg/m^3",
-    );
+    c.positive(&join(path, "density_kg_m3"), rock.density_kg_m3, " kg/m^3");
     c.range(
-        &format!("{prefix}.rock.bond_gap_ratio"),
+        &join(path, "bond_gap_ratio"),
         rock.bond_gap_ratio,
         (0.0..=0.5).contains(&rock.bond_gap_ratio),
         "[0, 0.5]",
     );
-    c.unit_interval(&format!("{prefix}.rock.local_damping"), rock.local_damping);
-    if let Err(hfdem_bonds::BondError::Parameter { name, value, range }) = rock.bonds.validate() {
+    c.unit_interval(&join(path, "local_damping"), rock.local_damping);
+    // the bonds library takes an infinite strength for a bond that never breaks; a scenario
+    // holds finite numbers only, and a strength far above any stress does the same
+    let b = &rock.bonds;
+    for (name, v) in [
+        ("tensile_strength_pa", b.tensile_strength_pa),
+        ("shear_strength_pa", b.shear_strength_pa),
+    ] {
+        c.positive(
+            &join(path, &format!("bonds.{name}")),
+            v,
+            " Pa, finite (for bonds that never break give a strength far above any stress, e.g. 1e30)",
+        );
+    }
+    if let Err(hfdem_bonds::BondError::Parameter { name, value, range }) = b.validate() {
         c.error(
-            format!("{prefix}.rock.bonds.{name}"),
+            join(path, &format!("bonds.{name}")),
             format!("{value}"),
             range.into(),
         );
     }
-    if let Err(hfdem_specimen::GenesisError::Parameter {
-        field,
-        value,
-        range,
-    }) = sp.genesis.validate()
-    {
-        c.error(
-            format!("{prefix}.specimen.genesis.{field}"),
-            format!("{value}"),
+}
+
+/// The specimens at `path` (`setup.specimen`): genesis, its size, seeds and file.
+pub(crate) fn specimen_checks(c: &mut Check, path: &str, sp: &LabSpecimens) {
+    let g = &sp.genesis;
+    match g.validate() {
+        Err(hfdem_specimen::GenesisError::Parameter {
+            field,
+            value,
             range,
-        );
+        }) => c.error(format!("{path}.genesis.{field}"), format!("{value}"), range),
+        Err(_) => {}
+        Ok(()) => {
+            let most = max_box_area_m2(g);
+            c.range(
+                &format!("{path}.genesis.width_m"),
+                g.width_m,
+                g.width_m * g.height_m <= most,
+                &format!(
+                    "> 4 R_max, and W x H <= {most:.4e} m^2 (here {:.4e} m^2): the box holds at least (1 - porosity) W H / (pi R_max^2) disks, at most {MAX_PARTICLES} allowed",
+                    g.width_m * g.height_m
+                ),
+            );
+        }
     }
-    if sp.seeds.is_empty() {
-        c.error(
-            format!("{prefix}.specimen.seeds"),
-            "[]".into(),
-            "at least one seed".into(),
-        );
-    }
+    c.non_empty(&format!("{path}.seeds"), sp.seeds.len(), "seed");
     if sp.file.trim().is_empty() {
         c.error(
-            format!("{prefix}.specimen.file"),
+            format!("{path}.file"),
             "\"\"".into(),
             "a file path, e.g. \"specimens/ucs-{seed}.json\"".into(),
         );
     }
     if sp.seeds.len() > 1 && !sp.file.contains("{seed}") {
         c.error(
-            format!("{prefix}.specimen.file"),
+            format!("{path}.file"),
             format!("{:?}", sp.file),
             "a path with {seed} when there are several seeds".into(),
         );
     }
+}
+
+/// The largest genesis box, m^2, that holds at most [`MAX_PARTICLES`] disks: a box `W x H`
+/// holds at least `(1 - porosity) W H / (pi R_max^2)` (every disk at most `R_max`).
+pub(crate) fn max_box_area_m2(g: &GenesisParams) -> f64 {
+    let r = g.radii.max_radius_m();
+    MAX_PARTICLES as f64 * std::f64::consts::PI * r * r / (1.0 - g.porosity)
 }
 
 /// What a lab or hydraulic case does instead of the top-level block it does not use (the
@@ -171,11 +210,31 @@ pub fn resolve_rock(
             e.code
         ))
     })?;
-    if let Err(e) = r.bonds.validate() {
-        return Err(ScenarioError::Setup(format!(
-            "{}: bonds: {e}",
-            path.display()
-        )));
+    // the file's rock gets the checks of an inline one (and every number must be finite)
+    let mut errs = Vec::new();
+    rock_checks(&mut Check::new(&mut errs), "", &r);
+    let shown = path.display().to_string();
+    crate::format::finite_first(&mut errs, &crate::format::non_finite(&r));
+    if let Some(FieldError::Range {
+        path: field,
+        value,
+        valid,
+    }) = errs.into_iter().next()
+    {
+        let origin = match crate::error::locate(&text, &field) {
+            Some((line, col)) => Origin::File {
+                path: shown,
+                line,
+                col,
+            },
+            None => Origin::FileDefault(shown),
+        };
+        return Err(ScenarioError::Range {
+            origin,
+            path: field,
+            value,
+            valid,
+        });
     }
     Ok(r)
 }

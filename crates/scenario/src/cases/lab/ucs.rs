@@ -40,7 +40,8 @@ pub struct Ucs {
     /// `with_tension: false` unless left at its default (no tension test reads it).
     #[serde(default = "default_grip_depth_radii")]
     pub grip_depth_radii: f64,
-    /// The 2D parallel-bond range of `UCS / sigma_t` (`docs/physics.md#bonded-rock-lab-tests`: about 4-8), (low, high).
+    /// The 2D parallel-bond range of `UCS / sigma_t` (`docs/physics.md#bonded-rock-lab-tests`: about 4-8), (low, high),
+    /// `0 < low < high <= 100`.
     /// Default (4, 8); refused with `with_tension: false` unless left at its default.
     #[serde(default = "default_ucs_over_tension_range")]
     pub ucs_over_tension_range: (f64, f64),
@@ -101,12 +102,11 @@ impl Case for Ucs {
                 "setup.rate_check_tolerance: setup.rate_check_fraction 0 turns the quasi-static check off; remove it or set a fraction in (0, 1)".into(),
             );
         }
-        let (a, b) = self.ucs_over_tension_range;
-        c.range(
+        c.interval(
             "setup.ucs_over_tension_range",
-            a,
-            a > 0.0 && b >= a && b.is_finite(),
-            "0 < low <= high",
+            self.ucs_over_tension_range,
+            100.0,
+            "0 < low < high <= 100 (2D parallel-bond models give about 4-8, granite about 20)",
         );
         c.range(
             "setup.rate_check_fraction",

@@ -50,6 +50,51 @@ pub(crate) fn fluid_checks(c: &mut Check, fluid_drag: bool, rho_f: f64, shape: P
     }
 }
 
+/// The sweep and film fields the immersed cases share: at least one viscosity and one Stokes
+/// number, each > 0; at least one Stokes number to compare at, each one of the swept ones (any
+/// other has no e/e_dry to report); the shell, the minimum gap inside it, the bisection steps.
+pub(crate) fn sweep_checks(
+    c: &mut Check,
+    viscosities: &[f64],
+    stokes: &[f64],
+    compare_at: &[f64],
+    shell_m: f64,
+    min_gap_m: f64,
+    iterations: u32,
+) {
+    c.positive_list("setup.viscosities_pa_s", viscosities, " Pa s");
+    c.positive_list("setup.stokes_numbers", stokes, "");
+    c.positive_list("setup.compare_at_stokes", compare_at, "");
+    for (k, &st) in compare_at.iter().enumerate() {
+        if st > 0.0 && !stokes.contains(&st) {
+            c.error(
+                format!("setup.compare_at_stokes[{k}]"),
+                format!("{st}"),
+                format!("one of setup.stokes_numbers {stokes:?} (a Stokes number that is not run has no e/e_dry)"),
+            );
+        }
+    }
+    c.positive("setup.shell_thickness_m", shell_m, " m");
+    c.range(
+        "setup.min_gap_m",
+        min_gap_m,
+        min_gap_m > 0.0 && min_gap_m < shell_m,
+        "(0, setup.shell_thickness_m) m",
+    );
+    c.count(
+        "setup.critical_stokes_iterations",
+        iterations as u64,
+        0,
+        40,
+        "0 to 40",
+    );
+}
+
+/// The valid range of a tolerance on a difference or spread of restitution coefficients (or of
+/// `e/e_dry`), which lie in [0, 1].
+pub(crate) const RESTITUTION_TOLERANCE: &str =
+    "(0, 1]: a difference of restitution coefficients, which lie in [0, 1]; 0 passes only an exact floating-point result";
+
 /// The critical Stokes number of the simple fit `e/e_dry = 1 - St_c/St` drawn on the e(St)
 /// figures: the experiments' value (Joseph et al. 2001; Gondret et al. 2002).
 pub const SIMPLE_FIT_CRITICAL_STOKES: f64 = 10.0;

@@ -58,7 +58,10 @@
 //! drawn over the swept range: Legendre et al. (2006) `exp(-35/St)`, the simple fit
 //! `1 - St_c/St` with `St_c = 10`, and the film theory above.
 
-use super::{default_fluid_density, default_true, e_st_figure, fluid_checks};
+use super::{
+    default_fluid_density, default_true, e_st_figure, fluid_checks, sweep_checks,
+    RESTITUTION_TOLERANCE,
+};
 use crate::cases::{build, new_state, perp, pipeline_error, Case, CaseContext};
 use crate::error::ScenarioError;
 use crate::format::{Check, Scenario, TopLevel};
@@ -112,19 +115,20 @@ pub struct RestitutionWet {
     pub fluid_density_kg_m3: f64,
     /// Bisection steps of the critical Stokes number per viscosity (0 to 40).
     pub critical_stokes_iterations: u32,
-    /// Stokes numbers at which `e/e_dry` is reported against Legendre et al. (2006) (each > 0;
-    /// each should be in `stokes_numbers`).
+    /// Stokes numbers at which `e/e_dry` is reported against Legendre et al. (2006) (at least
+    /// one, each one of `stokes_numbers`).
     pub compare_at_stokes: Vec<f64>,
     /// The collapse and the model-theory metrics are judged from this Stokes number up (> 0).
     pub judged_from_stokes: f64,
     /// Relative tolerance of `e/e_dry` and of the critical Stokes number against the model's
-    /// rigid-sphere theory (> 0).
+    /// rigid-sphere theory, in (0, 1].
     pub theory_tolerance: f64,
-    /// Largest spread `(max - min) / mean` of `e/e_dry` between viscosities at one St (> 0).
+    /// Largest spread `(max - min) / mean` of `e/e_dry` between viscosities at one St, in (0, 1].
     pub collapse_tolerance: f64,
-    /// Largest spread `(max - min) / mean` of the dry e over the impact speeds (> 0).
+    /// Largest spread `(max - min) / mean` of the dry e over the impact speeds, in (0, 1].
     pub dry_tolerance: f64,
-    /// Largest difference between e from the rebound height and e from the velocities (> 0).
+    /// Largest difference between e from the rebound height and e from the velocities, in
+    /// (0, 1].
     pub height_velocity_tolerance: f64,
 }
 
@@ -143,46 +147,19 @@ impl Case for RestitutionWet {
     }
     fn validate(&self, sc: &Scenario, c: &mut Check) {
         c.positive("setup.radius_m", self.radius_m, " m");
-        if self.viscosities_pa_s.is_empty() {
-            c.error(
-                "setup.viscosities_pa_s".into(),
-                "[]".into(),
-                "at least one value > 0 Pa s".into(),
-            );
-        }
-        for (k, &mu) in self.viscosities_pa_s.iter().enumerate() {
-            c.positive(&format!("setup.viscosities_pa_s[{k}]"), mu, " Pa s");
-        }
-        if self.stokes_numbers.is_empty() {
-            c.error(
-                "setup.stokes_numbers".into(),
-                "[]".into(),
-                "at least one value > 0".into(),
-            );
-        }
-        for (k, &st) in self.stokes_numbers.iter().enumerate() {
-            c.positive(&format!("setup.stokes_numbers[{k}]"), st, "");
-        }
-        for (k, &st) in self.compare_at_stokes.iter().enumerate() {
-            c.positive(&format!("setup.compare_at_stokes[{k}]"), st, "");
-        }
+        sweep_checks(
+            c,
+            &self.viscosities_pa_s,
+            &self.stokes_numbers,
+            &self.compare_at_stokes,
+            self.shell_thickness_m,
+            self.min_gap_m,
+            self.critical_stokes_iterations,
+        );
         c.positive(
             "setup.max_impact_speed_m_s",
             self.max_impact_speed_m_s,
             " m/s",
-        );
-        c.positive("setup.shell_thickness_m", self.shell_thickness_m, " m");
-        c.range(
-            "setup.min_gap_m",
-            self.min_gap_m,
-            self.min_gap_m > 0.0 && self.min_gap_m < self.shell_thickness_m,
-            "(0, setup.shell_thickness_m) m",
-        );
-        c.range(
-            "setup.critical_stokes_iterations",
-            self.critical_stokes_iterations as f64,
-            self.critical_stokes_iterations <= 40,
-            "0 to 40",
         );
         fluid_checks(c, self.fluid_drag, self.fluid_density_kg_m3, self.shape);
         if self.fluid_drag {
@@ -197,13 +174,14 @@ impl Case for RestitutionWet {
             );
         }
         c.positive("setup.judged_from_stokes", self.judged_from_stokes, "");
-        c.positive("setup.theory_tolerance", self.theory_tolerance, "");
-        c.positive("setup.collapse_tolerance", self.collapse_tolerance, "");
-        c.positive("setup.dry_tolerance", self.dry_tolerance, "");
-        c.positive(
+        c.relative_tolerance("setup.theory_tolerance", self.theory_tolerance);
+        c.relative_tolerance("setup.collapse_tolerance", self.collapse_tolerance);
+        c.relative_tolerance("setup.dry_tolerance", self.dry_tolerance);
+        c.range(
             "setup.height_velocity_tolerance",
             self.height_velocity_tolerance,
-            "",
+            self.height_velocity_tolerance > 0.0 && self.height_velocity_tolerance <= 1.0,
+            RESTITUTION_TOLERANCE,
         );
         c.range(
             "gravity_m_s2",

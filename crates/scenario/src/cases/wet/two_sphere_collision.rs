@@ -34,7 +34,10 @@
 //! the binary points of every viscosity against St on a logarithmic axis with the particle-wall
 //! theory, Legendre et al. (2006) and the simple fit `1 - 10/St`, as in `restitution-wet`.
 
-use super::{default_fluid_density, default_true, e_st_figure, fluid_checks};
+use super::{
+    default_fluid_density, default_true, e_st_figure, fluid_checks, sweep_checks,
+    RESTITUTION_TOLERANCE,
+};
 use crate::cases::{build, new_state, pipeline_error, Case, CaseContext};
 use crate::error::ScenarioError;
 use crate::format::{Check, Scenario, TopLevel};
@@ -84,13 +87,13 @@ pub struct TwoSphereCollision {
     pub fluid_density_kg_m3: f64,
     /// Bisection steps of the critical Stokes number per viscosity (0 to 40).
     pub critical_stokes_iterations: u32,
-    /// Stokes numbers at which `e/e_dry` is reported (each > 0; each should be in
+    /// Stokes numbers at which `e/e_dry` is reported (at least one, each one of
     /// `stokes_numbers`).
     pub compare_at_stokes: Vec<f64>,
     /// Relative tolerance of `e/e_dry` and of the critical Stokes number against the film
-    /// theory of the particle-wall case (> 0).
+    /// theory of the particle-wall case, in (0, 1].
     pub theory_tolerance: f64,
-    /// Largest spread `max - min` of `e/e_dry` between viscosities at one St (> 0).
+    /// Largest spread `max - min` of `e/e_dry` between viscosities at one St, in (0, 1].
     pub collapse_tolerance: f64,
 }
 
@@ -109,50 +112,28 @@ impl Case for TwoSphereCollision {
     fn validate(&self, _sc: &Scenario, c: &mut Check) {
         c.positive("setup.radii_m.0", self.radii_m.0, " m");
         c.positive("setup.radii_m.1", self.radii_m.1, " m");
-        if self.viscosities_pa_s.is_empty() {
-            c.error(
-                "setup.viscosities_pa_s".into(),
-                "[]".into(),
-                "at least one value > 0 Pa s".into(),
-            );
-        }
-        for (k, &mu) in self.viscosities_pa_s.iter().enumerate() {
-            c.positive(&format!("setup.viscosities_pa_s[{k}]"), mu, " Pa s");
-        }
-        if self.stokes_numbers.is_empty() {
-            c.error(
-                "setup.stokes_numbers".into(),
-                "[]".into(),
-                "at least one value > 0".into(),
-            );
-        }
-        for (k, &st) in self.stokes_numbers.iter().enumerate() {
-            c.positive(&format!("setup.stokes_numbers[{k}]"), st, "");
-        }
-        for (k, &st) in self.compare_at_stokes.iter().enumerate() {
-            c.positive(&format!("setup.compare_at_stokes[{k}]"), st, "");
-        }
+        sweep_checks(
+            c,
+            &self.viscosities_pa_s,
+            &self.stokes_numbers,
+            &self.compare_at_stokes,
+            self.shell_thickness_m,
+            self.min_gap_m,
+            self.critical_stokes_iterations,
+        );
         c.positive(
             "setup.max_relative_speed_m_s",
             self.max_relative_speed_m_s,
             " m/s",
         );
-        c.positive("setup.shell_thickness_m", self.shell_thickness_m, " m");
-        c.range(
-            "setup.min_gap_m",
-            self.min_gap_m,
-            self.min_gap_m > 0.0 && self.min_gap_m < self.shell_thickness_m,
-            "(0, setup.shell_thickness_m) m",
-        );
-        c.range(
-            "setup.critical_stokes_iterations",
-            self.critical_stokes_iterations as f64,
-            self.critical_stokes_iterations <= 40,
-            "0 to 40",
-        );
         fluid_checks(c, self.fluid_drag, self.fluid_density_kg_m3, self.shape);
-        c.positive("setup.theory_tolerance", self.theory_tolerance, "");
-        c.positive("setup.collapse_tolerance", self.collapse_tolerance, "");
+        c.relative_tolerance("setup.theory_tolerance", self.theory_tolerance);
+        c.range(
+            "setup.collapse_tolerance",
+            self.collapse_tolerance,
+            self.collapse_tolerance > 0.0 && self.collapse_tolerance <= 1.0,
+            RESTITUTION_TOLERANCE,
+        );
     }
     fn run(&self, sc: &Scenario, ctx: &mut CaseContext) -> Result<CaseOutcome, ScenarioError> {
         run(sc, self, ctx)
