@@ -196,7 +196,8 @@ mod tests {
     fn every_part_of_the_state_changes_the_fingerprint() {
         let base = state_fingerprint(&state());
         assert_eq!(base, state_fingerprint(&state()), "deterministic");
-        let mut changes: Vec<(&str, Box<dyn Fn(&mut State)>)> = vec![
+        type Change = Box<dyn Fn(&mut State)>;
+        let mut changes: Vec<(&str, Change)> = vec![
             ("force", Box::new(|s| s.particles.force[1].x = 1e-300)),
             ("angle", Box::new(|s| s.particles.angle[0] = 1.0)),
             ("clock", Box::new(|s| s.clock.step += 1)),
