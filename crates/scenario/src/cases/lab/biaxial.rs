@@ -107,23 +107,22 @@ pub fn run(
     }
     // the quasi-static check: the first seed at the highest confinement, loaded more slowly
     let s3_max = s.confinements_pa.iter().copied().fold(f64::MIN, f64::max);
-    let slow = match (s.rate_check_fraction > 0.0, s.specimen.seeds.first()) {
-        (true, Some(&seed)) => {
-            let g = genesis_for(&s.specimen, seed);
-            let path = specimen_path(ctx, &s.specimen, seed, None);
-            let rate = s.rate_check_fraction * s.strain_rate_1_s;
-            let t = with_lab(sc, ctx, |run| {
-                let sp = specimen(&s.rock, &g, &path, None)?;
-                compression(&s.rock, sp, Some(s3_max), rate, run)
-            })?;
-            let first = points
-                .iter()
-                .position(|p| p.0 == seed && p.1 == s3_max)
-                .map_or(f64::NAN, |k| points[k].2);
-            Some((seed, t.peak_pa / first, t))
-        }
-        _ => None,
-    };
+    let slow = super::slow_rerun(
+        sc,
+        ctx,
+        &s.rock,
+        &s.specimen,
+        Some(s3_max),
+        s.strain_rate_1_s,
+        s.rate_check_fraction,
+    )?
+    .map(|(seed, t)| {
+        let first = points
+            .iter()
+            .position(|p| p.0 == seed && p.1 == s3_max)
+            .map_or(f64::NAN, |k| points[k].2);
+        (seed, t.peak_pa / first, t)
+    });
     let mut refs: Vec<_> = tests.iter().collect();
     if let Some((_, _, t)) = &slow {
         refs.push(t);

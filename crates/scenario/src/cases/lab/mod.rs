@@ -167,6 +167,30 @@ pub(crate) fn max_box_area_m2(g: &GenesisParams) -> f64 {
 /// What a lab or hydraulic case does instead of the top-level block it does not use (the
 /// `Case::instead` of these cases); `setup` is the dotted path of the block holding `rock` and
 /// `specimen` (`setup`, or `setup.base` in the sweeps).
+/// The quasi-static check of `ucs` and `biaxial`: the first seed of `spec` compressed again at
+/// `fraction` of `strain_rate_1_s` (confined at `confinement_pa`, if any). `None` when the check
+/// is off (`fraction` 0).
+pub(super) fn slow_rerun(
+    sc: &crate::format::Scenario,
+    ctx: &mut CaseContext,
+    rock: &Rock,
+    spec: &LabSpecimens,
+    confinement_pa: Option<f64>,
+    strain_rate_1_s: f64,
+    fraction: f64,
+) -> Result<Option<(u64, TestResult)>, ScenarioError> {
+    let (true, Some(&seed)) = (fraction > 0.0, spec.seeds.first()) else {
+        return Ok(None);
+    };
+    let g = genesis_for(spec, seed);
+    let path = specimen_path(ctx, spec, seed, None);
+    let t = super::with_lab(sc, ctx, |run| {
+        let sp = hfdem_lab::specimen(rock, &g, &path, None)?;
+        hfdem_lab::compression(rock, sp, confinement_pa, fraction * strain_rate_1_s, run)
+    })?;
+    Ok(Some((seed, t)))
+}
+
 pub(super) fn default_rate_check_fraction() -> f64 {
     0.5
 }

@@ -124,19 +124,15 @@ pub fn run(sc: &Scenario, s: &Ucs, ctx: &mut CaseContext) -> Result<CaseOutcome,
         }
     }
     // the quasi-static check: the first seed again, loaded more slowly
-    let slow = match (s.rate_check_fraction > 0.0, s.specimen.seeds.first()) {
-        (true, Some(&seed)) => {
-            let g = genesis_for(&s.specimen, seed);
-            let path = specimen_path(ctx, &s.specimen, seed, None);
-            let rate = s.rate_check_fraction * s.strain_rate_1_s;
-            let t = with_lab(sc, ctx, |run| {
-                let sp = specimen(&s.rock, &g, &path, None)?;
-                compression(&s.rock, sp, None, rate, run)
-            })?;
-            Some((seed, t))
-        }
-        _ => None,
-    };
+    let slow = super::slow_rerun(
+        sc,
+        ctx,
+        &s.rock,
+        &s.specimen,
+        None,
+        s.strain_rate_1_s,
+        s.rate_check_fraction,
+    )?;
     let refs: Vec<_> = comp.iter().chain(&tens).collect();
     let mut out = outcome_from(&refs);
     out.metrics.push(super::resolution_metric(&s.specimen));
