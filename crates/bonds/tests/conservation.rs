@@ -289,7 +289,10 @@ fn same_bits_with_every_kernel_form() {
     let reference = shaken_lattice(2, pair_kernel());
     assert!(!reference.1.is_empty(), "the shaking should break bonds");
     let mut forms = 0;
-    for kernel in PairKernel::ALL.into_iter().filter(|k| k.supported()) {
+    // The forms this CPU cannot run are reported as skipped in the test output.
+    for kernel in
+        hfdem_kernels::test_support::forms_or_report_skips("same_bits_with_every_kernel_form")
+    {
         let run = shaken_lattice(2, kernel);
         assert_eq!(run.0, reference.0, "{kernel:?}");
         assert_eq!(run.1, reference.1, "{kernel:?}");

@@ -120,13 +120,15 @@ pub unsafe fn gather_bodies<const L: usize, const V: usize, const S: usize>(
 mod tests {
     use super::*;
 
-    fn avx512() -> bool {
-        std::arch::is_x86_feature_detected!("avx512f")
+    /// Whether this CPU has AVX-512F; if not, reports `test` as skipped where `cargo test`
+    /// shows it (a bare early return would read as a pass).
+    fn avx512(test: &str) -> bool {
+        crate::test_support::runs_or_report_skip(test, crate::PairKernel::LanesAvx512)
     }
 
     #[test]
     fn interleave_matches_the_scalar_layout() {
-        if !avx512() {
+        if !avx512("avx512::tests::interleave_matches_the_scalar_layout") {
             return;
         }
         let x: Vec<f64> = (0..16).map(|k| k as f64).collect();
@@ -151,7 +153,7 @@ mod tests {
 
     #[test]
     fn gathers_copy_the_indexed_bodies() {
-        if !avx512() {
+        if !avx512("avx512::tests::gathers_copy_the_indexed_bodies") {
             return;
         }
         let n = 100;

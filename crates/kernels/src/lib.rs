@@ -15,7 +15,9 @@
 //!   crates): `x2` (the two-lane vector type and its loads and stores), `lanes` (fixed-size
 //!   blocks of slices), `prefetch`, `slots` (slot arrays as `f64`), and on x86_64 `avx512`
 //!   (gathers and interleaving permutes). They move values without arithmetic, so a kernel
-//!   built on them keeps the bits of its scalar law.
+//!   built on them keeps the bits of its scalar law. `test_support` gives the kernel tests the
+//!   forms this CPU runs and reports the others as skipped (`skipped: no AVX-512`) where
+//!   `cargo test` shows it.
 //!
 //! The law forms themselves stay next to their scalar laws, crate-private, with the tests that
 //! check their bits against the law.
@@ -32,6 +34,8 @@ pub mod lanes;
 pub mod prefetch;
 #[doc(hidden)]
 pub mod slots;
+#[doc(hidden)]
+pub mod test_support;
 #[doc(hidden)]
 pub mod x2;
 

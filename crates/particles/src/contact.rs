@@ -667,9 +667,16 @@ mod tests {
             shear_stiffness_n_m: 0.4 * kn,
             friction: 0.5,
         };
-        let kernels = PairKernel::ALL.into_iter().filter(|k| k.supported());
-        for (kernel, materials) in
-            kernels.flat_map(|k| [(k, vec![mat(1e7)]), (k, vec![mat(1e7), mat(3e7)])])
+        // The forms this CPU runs; the others are reported as skipped in the test output.
+        let kernels = hfdem_kernels::test_support::forms_or_report_skips(
+            "contact::tests::stage_slots_are_bit_identical_to_the_scalar_law",
+        );
+        assert!(
+            kernels.contains(&PairKernel::TwoLane) && kernels.contains(&PairKernel::LanesPortable)
+        );
+        for (kernel, materials) in kernels
+            .into_iter()
+            .flat_map(|k| [(k, vec![mat(1e7)]), (k, vec![mat(1e7), mat(3e7)])])
         {
             let n_mat = materials.len();
             let mut s = State::new(materials);
