@@ -261,8 +261,9 @@ fn energy_is_conserved_without_damping() {
     // A mixed motion: all three modes at once, the pair also translating and turning as a
     // whole. The coupling of stretching and shear (the lever arms change with the gap) makes it
     // nonlinear, so the discrete energy is conserved to second order in dt: a bounded
-    // fluctuation that falls by 4 when dt is halved, and no drift.
-    let mixed = |frac: f64| {
+    // fluctuation that falls by 4 when dt is halved, and no drift (leapfrog is symplectic: a
+    // modified energy is conserved, the discrete energy oscillates about it).
+    let mixed = |frac: f64, periods: f64| {
         let w_rigid = 0.5; // rad/s, the pair as a whole
         let vr = spin_cross(w_rigid, DVec2::new(R, 0.0));
         let mut s = pair(
@@ -276,22 +277,63 @@ fn energy_is_conserved_without_damping() {
         let omega = (7e9 * 2.0 / m).sqrt();
         let dt = frac * TAU / omega;
         let mut p = pipeline(&mut s, dt, false);
-        let steps = (250.0 / frac) as usize;
-        let e = energy_series(&mut s, &mut p, steps);
-        let drift = (e[e.len() - 1] - e[0]) / e[0];
-        (spread(&e), drift)
+        let steps = (periods / frac) as usize;
+        energy_series(&mut s, &mut p, steps)
     };
-    let (d1, drift1) = mixed(0.01);
-    let (d2, drift2) = mixed(0.005);
+    // 1000 axial periods at dt = T/100 (the drift check below), of which the first 250 give the
+    // fluctuation; 250 periods at T/200.
+    let e1 = mixed(0.01, 1000.0);
+    let e2 = mixed(0.005, 250.0);
+    let d1 = spread(&e1[..e1.len() / 4]);
+    let d2 = spread(&e2);
+    let drift = EnergyDrift::of(&e1, 10);
+    // The slowest oscillation the mode frequencies put into the energy error is the beat of the
+    // shear and axial modes (omega_s / omega_a = sqrt(6 ks / (2 kn)) = sqrt(1.2)), period
+    // P = 2 pi / (omega_s - omega_a) = 10.5 axial periods. The mean of an oscillation of
+    // amplitude <= d over a stretch W differs from its long-time mean by at most d P / (pi W),
+    // so without drift the two stretch means differ by at most 2 d P / (pi W) (0.067 d for
+    // stretches of 100 axial periods). A drift adds its whole change between the stretches.
+    let (omega_a, omega_s) = ((7e9 * 2.0 / m).sqrt(), (6.0 * 7e9 / 2.5 / m).sqrt());
+    let beat_periods = omega_a / (omega_s - omega_a); // P in axial periods
+    let stretch_periods = 1000.0 / 10.0;
+    let drift_bound = 2.0 * d1 * beat_periods / (std::f64::consts::PI * stretch_periods);
     println!(
         "mixed, 250 axial periods: relative energy spread {d1:.3e} (dt = T/100), {d2:.3e} \
-         (T/200), ratio {:.2}; end-to-start {drift1:.2e}, {drift2:.2e}",
-        d1 / d2
+         (T/200), ratio {:.2}; over 1000 periods at T/100: first-to-last tenth mean change \
+         {:.3e} (bound {drift_bound:.3e}, {:.3} of it)",
+        d1 / d2,
+        drift.stretch_change,
+        drift.stretch_change.abs() / drift_bound,
     );
     assert!(d1 < 1e-10, "mixed: spread {d1:e}");
     assert!(
         (3.5..4.5).contains(&(d1 / d2)),
         "not second order: {d1:e} / {d2:e}"
     );
-    assert!(drift1.abs() <= d1 && drift2.abs() <= d2);
+    assert!(
+        drift.stretch_change.abs() <= drift_bound,
+        "energy drift: the mean over the last tenth of 1000 axial periods differs from the \
+         first tenth's by {:.3e} of E0, more than a bounded fluctuation of spread {d1:.3e} \
+         allows ({drift_bound:.3e})",
+        drift.stretch_change
+    );
+}
+
+/// Secular change of an energy series: how far its mean moved over the run.
+struct EnergyDrift {
+    /// Mean over the last `1 / parts` of the series minus the mean over the first, relative to
+    /// the first value.
+    stretch_change: f64,
+}
+
+impl EnergyDrift {
+    /// The drift of `e` between its first and its last `1 / parts`.
+    fn of(e: &[f64], parts: usize) -> Self {
+        let n = e.len();
+        let w = n / parts;
+        let mean = |x: &[f64]| x.iter().sum::<f64>() / x.len() as f64;
+        Self {
+            stretch_change: (mean(&e[n - w..]) - mean(&e[..w])) / e[0],
+        }
+    }
 }
