@@ -39,25 +39,137 @@ fn rough_wall_slide_matches_sliding_and_rolling_accelerations() {
     passes("rough-wall-slide");
 }
 
+/// What leapfrog guarantees for the restitution-dry drop (a disk on a wall, linear spring of
+/// stiffness `kn` and full dashpot of damping ratio `b`), in `eps = omega dt` with
+/// `omega^2 = kn / m`, the impact speed `u` and gravity `g`. The case measures `e` from the
+/// free flight before and after the contact, which leapfrog integrates exactly, so all of the
+/// error comes from the contact:
+///
+/// - `b = 0`: while the spring is engaged leapfrog conserves `I = v_(n-1/2)^2 + omega^2 X_n
+///   X_(n+1)` exactly (`X` the overlap coordinate from the spring's equilibrium under gravity),
+///   and the free samples either side of first and last touch give `I = u^2 (1 - eps^2 s (1 -
+///   s))` with `s` where touch falls within the step (plus `g dt / u` terms from gravity). So
+///   `|e - 1| <= eps^2 / 8 + 2 g dt / u`: second order, but with a coefficient that depends on
+///   where first and last touch fall within a step; the error at one step is *not* 16 times the
+///   error at a quarter of it (over the ladder 0.032 .. 0.0005 the ratio for a 4x smaller step
+///   scatters from about 10 to 120, for the same bound).
+/// - `b > 0`: first order. The dashpot sees the half-step velocity `v_(n-1/2)`; the damped
+///   recurrence then has `|z|^2 = 1 - 2 b eps` per step and gives `e_h / e - 1 =
+///   -pi b^2 eps / (2 (1 - b^2)^(3/2))`. The dashpot force jumps at first and last touch, which
+///   the step resolves only to within a step: up to `b eps` each, of either sign, depending on
+///   where touch falls. Gravity during the contact shifts the exit by `delta = g / omega^2`
+///   and costs `-2 b (1 + e) / e * g / (omega u)` against the reference (which has no gravity):
+///   not a time-step error, it is what is left at the finest steps.
+#[derive(Debug, Clone, Copy)]
+struct DryDropModel {
+    /// `sqrt(kn / m)` of the particle-wall contact, rad/s.
+    omega_rad_s: f64,
+    /// Impact speed `sqrt(2 g h)`, m/s.
+    impact_speed_m_s: f64,
+    /// Gravity, m/s^2.
+    gravity_m_s2: f64,
+}
+
+impl DryDropModel {
+    /// The model of a loaded restitution-dry scenario (the wall has the particle's material).
+    fn of(l: &hfdem::scenario::LoadedScenario) -> Self {
+        let sc = &l.scenario;
+        let hfdem::scenario::Setup::RestitutionDry(setup) = &sc.setup else {
+            panic!("not a restitution-dry scenario")
+        };
+        let kn = sc.material.mix(&sc.material).0;
+        let m = setup
+            .shape
+            .mass_kg(setup.radius_m, sc.material.density_kg_m3);
+        let g = sc.gravity_m_s2.length();
+        Self {
+            omega_rad_s: (kn / m).sqrt(),
+            impact_speed_m_s: (2.0 * g * setup.drop_height_m).sqrt(),
+            gravity_m_s2: g,
+        }
+    }
+
+    /// Bound on `|e - 1|` without damping at step `dt`: `eps^2 / 8 + 2 g dt / u`.
+    fn undamped_bound(&self, dt: f64) -> f64 {
+        let eps = self.omega_rad_s * dt;
+        eps * eps / 8.0 + 2.0 * self.gravity_m_s2 * dt / self.impact_speed_m_s
+    }
+
+    /// The relative error `e_h / e - 1` expected with damping ratio `b > 0` at step `dt`: the
+    /// half-step dashpot's first-order term plus the gravity bias, and the half width of the
+    /// band the two dashpot jumps (`2 b eps`, plus `eps^2` for the second-order rest) put
+    /// around it.
+    fn damped_error(&self, b: f64, dt: f64) -> (f64, f64) {
+        let eps = self.omega_rad_s * dt;
+        let e = (-std::f64::consts::PI * b / (1.0 - b * b).sqrt()).exp();
+        let half_step = -std::f64::consts::PI * b * b * eps / (2.0 * (1.0 - b * b).powf(1.5));
+        let gravity = -2.0 * b * (1.0 + e) / e * self.gravity_m_s2
+            / (self.omega_rad_s * self.impact_speed_m_s);
+        (half_step + gravity, 2.0 * b * eps + eps * eps)
+    }
+}
+
 #[test]
-fn restitution_error_shrinks_with_the_time_step() {
-    // The convergence claim in the scenario file: halving the step factor lowers the worst error.
-    let worst = |f: &str| {
-        let s = run_with_threads(
-            &load("restitution-dry", &[&format!("time.safety_factor={f}")]),
-            2,
-        );
-        s.metrics
-            .iter()
-            .filter_map(|m| m.rel_error)
-            .fold(0.0, f64::max)
+fn restitution_error_follows_the_leapfrog_bounds_as_the_step_falls() {
+    // The convergence claim of the scenario file, at two steps a factor 4 apart (each error well
+    // above round-off: the smallest, e(0) at 0.001, is ~1e-9). Without damping the error must
+    // stay within its second-order bound (16x tighter at the finer step), with damping within
+    // the first-order band of DryDropModel (4x narrower). Where first touch falls within a step
+    // decides where in its band an error lies, so the drop height is swept to put first touch
+    // at PHASES evenly spread fractions of the coarse step (an odd count, so that they are
+    // evenly spread within the fine step as well): the particle starts 0.05 r above the wall,
+    // and raising the drop by dh brings first touch forward by 0.05 r g dh / u^3.
+    const PHASES: usize = 5;
+    const STEPS: [&str; 2] = ["0.004", "0.001"];
+    let base = load("restitution-dry", &[]);
+    let model = DryDropModel::of(&base);
+    let hfdem::scenario::Setup::RestitutionDry(setup) = &base.scenario.setup else {
+        unreachable!()
     };
-    let coarse = worst("0.004");
-    let fine = worst("0.001");
-    assert!(
-        fine < 0.5 * coarse,
-        "worst error {fine} at 0.001 vs {coarse} at 0.004"
+    let run = |f: &str, h: f64| {
+        let sets = [
+            format!("time.safety_factor={f}"),
+            format!("setup.drop_height_m={h}"),
+        ];
+        run_with_threads(&load("restitution-dry", &[&sets[0], &sets[1]]), 2)
+    };
+    let (h0, r, u, g) = (
+        setup.drop_height_m,
+        setup.radius_m,
+        model.impact_speed_m_s,
+        model.gravity_m_s2,
     );
+    let first = run(STEPS[0], h0);
+    let dh = first.dt_s * u.powi(3) / (g * 0.05 * r);
+    let mut first = Some(first);
+    for f in STEPS {
+        // the worst |error - expected| / allowed over the phases, per damping ratio
+        let mut worst = vec![0.0f64; setup.damping_ratios.len()];
+        for k in 0..PHASES {
+            let h = h0 + dh * k as f64 / PHASES as f64;
+            let s = first.take().unwrap_or_else(|| run(f, h));
+            for (q, &b) in setup.damping_ratios.iter().enumerate() {
+                let m = metric(&s, &format!("e(beta={b})"));
+                let err = m.value / m.reference.unwrap() - 1.0;
+                let (expected, allowed) = if b == 0.0 {
+                    (0.0, model.undamped_bound(s.dt_s))
+                } else {
+                    model.damped_error(b, s.dt_s)
+                };
+                assert!(
+                    (err - expected).abs() <= allowed,
+                    "safety factor {f}, drop height {h} m, b = {b}: e_h / e - 1 = {err:e}, \
+                     expected {expected:e} +- {allowed:e}"
+                );
+                worst[q] = worst[q].max((err - expected).abs() / allowed);
+            }
+        }
+        println!(
+            "safety {f}: worst |e_h / e - 1 - expected| / allowed over {PHASES} phases, for b = \
+             {:?}: {worst:.2?}",
+            setup.damping_ratios
+        );
+    }
 }
 
 #[test]
