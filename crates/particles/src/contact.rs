@@ -43,7 +43,9 @@ impl Default for LinearContactParams {
 }
 
 /// Particles per task of the pair stage (fixed, so results never depend on thread count).
-const BLOCK: usize = 2048;
+/// Re-exported, hidden, as `hfdem_particles::PAIR_BLOCK_PARTICLES` for the tests that must
+/// span several tasks.
+pub const BLOCK: usize = 2048;
 
 /// Particle-wall contact candidates (structure of arrays), sorted by (particle, wall, feature).
 #[derive(Debug, Clone, Default)]

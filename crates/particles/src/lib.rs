@@ -53,6 +53,11 @@ pub(crate) fn test_uniform(seed: u64) -> impl FnMut() -> f64 {
     }
 }
 
+/// Particles per parallel task of the contact stage's pair loop: a task evaluates the pairs
+/// whose first particle is in its block, and a particle with a partner in an earlier block is
+/// gathered in a second pass. For the tests that must span several blocks; no API promise.
+#[doc(hidden)]
+pub use contact::BLOCK as PAIR_BLOCK_PARTICLES;
 pub use contact::{LinearContact, LinearContactParams, WallContacts};
 pub use energy::{DAMPING, FRICTION, LOCAL_DAMPING, WALL_WORK};
 /// The choice of pair-kernel form (the same bits in every form; for benchmarks), shared with

@@ -20,7 +20,9 @@ pub struct NeighborGrid {
 }
 
 /// Fixed chunk of particles per parallel task (fixed so results never depend on thread count).
-const CHUNK: usize = 2048;
+/// Public, hidden, for the tests that must span several chunks.
+#[doc(hidden)]
+pub const CHUNK: usize = 2048;
 
 impl NeighborGrid {
     /// Largest displacement since the last rebuild, squared (m^2).

@@ -691,6 +691,125 @@ fn contact_stage_forces_sum_to_zero() {
     );
 }
 
+/// Particles per parallel task of the contact stage (and per chunk of the neighbour build):
+/// the clouds above stay inside one.
+fn block() -> usize {
+    hfdem_particles::PAIR_BLOCK_PARTICLES.max(hfdem_particles::neighbors::CHUNK)
+}
+
+/// The sums of [`contact_stage_forces_sum_to_zero`] and the momenta of
+/// [`isolated_frictional_clouds_conserve_linear_and_angular_momentum`], on clouds of 2 to 3
+/// blocks of particles: the pair list is split into tasks at block boundaries, the pairs whose
+/// particles lie in different blocks are gathered in a second pass, and a lost or doubled pair
+/// there would unbalance the forces. Each case must have such pairs in contact.
+#[test]
+fn clouds_spanning_several_pair_blocks_balance_forces_and_momentum() {
+    // As in contact_stage_forces_sum_to_zero: velocities scaled to 400 steps, 40 of them run.
+    let layout = Layout {
+        friction: true,
+        pitch: 1.8,
+        jitter: 0.15,
+        dt_factor: 0.02,
+        steps: 400,
+    };
+    let b = block();
+    // The inward velocity grows with the distance from the centre: over ~35 pitches here, so it
+    // is scaled down to a grain at the edge covering at most one pitch in the 400 steps.
+    let strategy = (cloud(2 * b + b / 8..3 * b), 0.0f64..0.9).prop_map(|(mut c, beta)| {
+        c.converge /= 0.5 * (c.grains.len() as f64).sqrt();
+        (c, beta)
+    });
+    let crossing = RefCell::new(Vec::new());
+    property(
+        "several blocks",
+        12,
+        strategy,
+        |(c, normal_damping_ratio)| {
+            let (mut state, dt) = build(&c, layout);
+            let params = LinearContactParams {
+                normal_damping_ratio,
+                ..Default::default()
+            };
+            let mut pipe = pipeline(&mut state, params, dt);
+            let (p0, l0) = (state.linear_momentum(), state.angular_momentum());
+            let (mut p_scale, mut l_scale) = momentum_scales(&state);
+            let (mut f_worst, mut m_worst) = (0.0f64, 0.0f64);
+            let mut across = 0usize;
+            for _ in 0..layout.steps / 10 {
+                let x = state.particles.position.clone();
+                pipe.step(&mut state).unwrap();
+                let p = &state.particles;
+                let (mut sum, mut moment) = (DVec2::ZERO, 0.0);
+                for ((f, t), x) in p.force.iter().zip(&p.torque).zip(&x) {
+                    sum += *f;
+                    moment += cross(*x, *f) + t;
+                }
+                let cl = &state.contacts;
+                let (mut f_scale, mut m_scale) = (0.0, 0.0);
+                for k in 0..cl.len() {
+                    let (i, j) = (cl.i[k] as usize, cl.j[k] as usize);
+                    let f = cl.force_on_j_n[k].length();
+                    f_scale += 2.0 * f;
+                    m_scale += f * (x[i].length() + x[j].length())
+                        + cl.torque_n_m[k][0].abs()
+                        + cl.torque_n_m[k][1].abs();
+                    across += (i / b != j / b && cl.overlap_m[k] > 0.0) as usize;
+                }
+                let f_tol = FORCE_SUM_TOL_EPS * EPS * f_scale;
+                let m_tol = FORCE_SUM_TOL_EPS * EPS * m_scale;
+                prop_assert!(
+                    sum.length() <= f_tol,
+                    "sum of forces {sum:?} N, tolerance {f_tol:.3e}"
+                );
+                prop_assert!(
+                    moment.abs() <= m_tol,
+                    "sum of moments {moment:.3e} N m, tolerance {m_tol:.3e}"
+                );
+                if f_scale > 0.0 {
+                    f_worst = f_worst.max(sum.length() / f_tol);
+                    m_worst = m_worst.max(moment.abs() / m_tol);
+                }
+                let (a, b) = momentum_scales(&state);
+                p_scale = p_scale.max(a);
+                l_scale = l_scale.max(b);
+            }
+            let p_err = (state.linear_momentum() - p0).length();
+            let l_err = (state.angular_momentum() - l0).abs();
+            prop_assert!(
+                p_err <= MOMENTUM_TOL * p_scale,
+                "linear momentum drifted by {p_err:.3e} kg m/s, sum m|v| = {p_scale:.3e}"
+            );
+            prop_assert!(
+                l_err <= MOMENTUM_TOL * l_scale,
+                "angular momentum drifted by {l_err:.3e} kg m^2/s, sum m|x||v| + I|w| = {l_scale:.3e}"
+            );
+            crossing
+                .borrow_mut()
+                .push((state.particles.len().div_ceil(b), across));
+            Ok(vec![
+                ("force sum / tolerance", f_worst),
+                ("moment sum / tolerance", m_worst),
+                (
+                    "linear momentum error / tolerance",
+                    p_err / (MOMENTUM_TOL * p_scale),
+                ),
+                (
+                    "angular momentum error / tolerance",
+                    l_err / (MOMENTUM_TOL * l_scale),
+                ),
+            ])
+        },
+    );
+    let crossing = crossing.into_inner();
+    eprintln!("several blocks: (blocks, touching pair-steps across blocks) per cloud {crossing:?}");
+    assert!(
+        crossing
+            .iter()
+            .all(|&(blocks, across)| blocks >= 3 && across > 0),
+        "every cloud must span 3 blocks and touch across them: {crossing:?}"
+    );
+}
+
 // ---------------------------------------------------------------------------------------------
 // Walls
 // ---------------------------------------------------------------------------------------------
