@@ -1,6 +1,7 @@
-//! Bond forces and moments are equal and opposite; random small bonded clusters conserve linear
-//! and angular momentum to round-off (bonds, contacts and breaks together); the bits do not
-//! depend on the number of threads, nor on the form the pair kernels run in.
+//! Bond forces and moments are equal and opposite; random small bonded clusters, each hit by a
+//! free disk, conserve linear and angular momentum to round-off (bonds, contacts and breaks
+//! together, each seen to happen); the bits do not depend on the number of threads, nor on the
+//! form the pair kernels run in.
 
 use hfdem_bonds::specimen::HexBlock;
 use hfdem_bonds::{install_bonds, InstallOptions, ParallelBondParams, ParallelBonds};
@@ -8,6 +9,7 @@ use hfdem_bonds::{pair_kernel, PairKernel};
 use hfdem_core::*;
 use hfdem_particles::{Leapfrog, LinearContact, LinearContactParams};
 use proptest::prelude::*;
+use proptest::test_runner::{FileFailurePersistence, TestCaseError};
 
 fn material() -> Material {
     Material {
@@ -30,7 +32,8 @@ fn stages(skin_m: f64) -> Vec<Box<dyn Stage>> {
 }
 
 /// A cluster grown disk by disk, each new disk touching a random earlier one (`parent`, angle,
-/// radius) and possibly overlapping or nearly touching others; velocities and spins random.
+/// radius) and possibly overlapping or nearly touching others; velocities and spins random. A
+/// free disk is shot at it, so that every case forms a contact between unbonded disks.
 #[derive(Debug, Clone)]
 struct Cluster {
     disks: Vec<(usize, f64, f64)>,
@@ -38,7 +41,23 @@ struct Cluster {
     tensile_pa: f64,
     shear_pa: f64,
     spread: f64,
+    projectile: Projectile,
 }
+
+/// A free disk placed `gap_m` from a disk of the cluster (`target`, in the direction `angle`,
+/// turned until it clears every disk by more than the bond installation's gap tolerance, so it
+/// gets no bond) and moving at `speed_m_s` towards that disk's centre, relative to it.
+#[derive(Debug, Clone)]
+struct Projectile {
+    target: usize,
+    angle: f64,
+    gap_m: f64,
+    speed_m_s: f64,
+    radius_m: f64,
+}
+
+/// Gap below which `build` bonds two disks, m.
+const GAP_TOLERANCE_M: f64 = 0.05e-3;
 
 fn cluster() -> impl Strategy<Value = Cluster> {
     (2usize..8).prop_flat_map(|n| {
@@ -48,21 +67,48 @@ fn cluster() -> impl Strategy<Value = Cluster> {
             1e5..2e7,
             1e5..6e7,
             0.0..0.5,
+            (
+                0usize..8,
+                0.0..std::f64::consts::TAU,
+                1.2 * GAP_TOLERANCE_M..2.0 * GAP_TOLERANCE_M,
+                3.0..6.0,
+                0.8e-3..1.2e-3,
+            ),
         )
-            .prop_map(|(disks, motion, tensile_pa, shear_pa, spread)| Cluster {
-                disks,
-                motion,
-                tensile_pa,
-                shear_pa,
-                spread,
-            })
+            .prop_map(
+                |(
+                    disks,
+                    motion,
+                    tensile_pa,
+                    shear_pa,
+                    spread,
+                    (target, angle, gap_m, speed_m_s, radius_m),
+                )| {
+                    Cluster {
+                        disks,
+                        motion,
+                        tensile_pa,
+                        shear_pa,
+                        spread,
+                        projectile: Projectile {
+                            target,
+                            angle,
+                            gap_m,
+                            speed_m_s,
+                            radius_m,
+                        },
+                    }
+                },
+            )
     })
 }
 
-fn build(c: &Cluster) -> State {
+/// The bonded cluster of `c` with its projectile last (`None`: no free place for it).
+fn build(c: &Cluster) -> Option<State> {
     let mut s = State::new(vec![material()]);
     s.gravity_m_s2 = DVec2::ZERO;
     let mut pos: Vec<(DVec2, f64)> = vec![];
+    let mut vel: Vec<DVec2> = vec![];
     for (k, &(parent, angle, r)) in c.disks.iter().enumerate() {
         // Touching its parent; turned until it overlaps no other disk by more than 2 % of the
         // smaller radius (deep overlaps are not a bonded rock, and they blow up).
@@ -80,6 +126,7 @@ fn build(c: &Cluster) -> State {
         let Some(x) = x else { continue };
         pos.push((x, r));
         let (vx, vy, w) = c.motion[k];
+        vel.push(DVec2::new(vx, vy));
         s.particles.push(
             ParticleSpec {
                 position: x,
@@ -93,6 +140,34 @@ fn build(c: &Cluster) -> State {
             2650.0,
         );
     }
+    // The projectile: at its target (or the next disk with room), turned until it is clear of
+    // every disk by more than the gap tolerance.
+    let pr = &c.projectile;
+    let (r, clear) = (pr.radius_m, 1.2 * GAP_TOLERANCE_M);
+    let (t, x, dir) = (0..pos.len())
+        .map(|k| (pr.target + k) % pos.len())
+        .find_map(|t| {
+            let (y0, r0) = pos[t];
+            (0..63).map(|q| pr.angle + 0.1 * q as f64).find_map(|a| {
+                let dir = DVec2::new(a.cos(), a.sin());
+                let x = y0 + dir * (r0 + r + pr.gap_m);
+                pos.iter()
+                    .all(|&(y, ry)| x.distance(y) >= r + ry + clear.min(pr.gap_m))
+                    .then_some((t, x, dir))
+            })
+        })?;
+    s.particles.push(
+        ParticleSpec {
+            position: x,
+            velocity: vel[t] - dir * pr.speed_m_s,
+            spin: 0.0,
+            radius_m: r,
+            material: 0,
+            shape: ParticleShape::Disk,
+            fixed: false,
+        },
+        2650.0,
+    );
     let params = ParallelBondParams {
         tensile_strength_pa: c.tensile_pa,
         tensile_strength_std_pa: c.spread * c.tensile_pa,
@@ -101,45 +176,149 @@ fn build(c: &Cluster) -> State {
         ..Default::default()
     };
     let opts = InstallOptions {
-        gap_tolerance_m: 0.05e-3,
+        gap_tolerance_m: GAP_TOLERANCE_M,
         seed: 7,
     };
     install_bonds(&mut s, &params, &opts).unwrap();
-    s
+    Some(s)
 }
 
-proptest! {
-    #![proptest_config(ProptestConfig::with_cases(64))]
+/// What one random cluster run exercised.
+#[derive(Debug, Clone, Copy, Default)]
+struct Exercised {
+    /// Bonds broken during the run.
+    breaks: usize,
+    /// Particle pairs without an intact bond that came into contact during the run (not
+    /// touching after the first step): collisions, and contacts of broken bonds.
+    new_contacts: usize,
+}
 
-    #[test]
-    fn random_bonded_clusters_conserve_momentum(c in cluster()) {
-        let mut s = build(&c);
-        prop_assume!(!s.bonds.is_empty());
-        let control = TimeStepControl::Auto { safety_factor: 0.3, every_steps: 10 };
-        let mut p = Pipeline::build(stages(0.1e-3), control, &mut s).unwrap();
-        let (p0, l0) = (s.linear_momentum(), s.angular_momentum());
-        // Round-off budget: every step rounds each kick (F dt, and x x F dt + torque dt, whose
-        // internal parts cancel up to a few ulps of each term) and each updated velocity, spin
-        // and position (an ulp of m v, m x x v and I w); the sums of those magnitudes over the
-        // steps bound the drift of exactly conserved momenta.
-        let (mut p_scale, mut l_scale) = (0.0, 0.0);
-        for _ in 0..400 {
-            p.step(&mut s).unwrap();
-            let (pp, dt) = (&s.particles, s.clock.dt_s);
-            for q in 0..pp.len() {
-                let (f, x, v) = (pp.force[q].length(), pp.position[q].length(), pp.velocity[q].length());
-                p_scale += f * dt + pp.mass[q] * v;
-                l_scale += (x * f + pp.torque[q].abs()) * dt
-                    + pp.mass[q] * x * v
-                    + pp.inertia[q] * pp.spin[q].abs();
-            }
-        }
-        let dp = (s.linear_momentum() - p0).length();
-        let dl = (s.angular_momentum() - l0).abs();
-        let eps = f64::EPSILON;
-        prop_assert!(dp <= 16.0 * eps * p_scale, "dP = {dp:e}, budget {:e}", 16.0 * eps * p_scale);
-        prop_assert!(dl <= 16.0 * eps * l_scale, "dL = {dl:e}, budget {:e}", 16.0 * eps * l_scale);
+/// Runs a random bonded cluster for 400 steps and checks that linear and angular momentum are
+/// conserved to round-off; returns what the run exercised (`None`: no bond to test).
+fn cluster_run(c: &Cluster) -> Result<Option<Exercised>, TestCaseError> {
+    let Some(mut s) = build(c) else {
+        return Ok(None);
+    };
+    if s.bonds.is_empty() {
+        return Ok(None);
     }
+    let bonds = s.bonds.len();
+    let projectile = (s.particles.len() - 1) as u32;
+    prop_assert!(
+        (0..bonds).all(|k| s.bonds.i[k] != projectile && s.bonds.j[k] != projectile),
+        "the projectile got a bond"
+    );
+    let control = TimeStepControl::Auto {
+        safety_factor: 0.3,
+        every_steps: 10,
+    };
+    let mut p = Pipeline::build(stages(0.1e-3), control, &mut s).unwrap();
+    let (p0, l0) = (s.linear_momentum(), s.angular_momentum());
+    // Round-off budget: every step rounds each kick (F dt, and x x F dt + torque dt, whose
+    // internal parts cancel up to a few ulps of each term) and each updated velocity, spin
+    // and position (an ulp of m v, m x x v and I w); the sums of those magnitudes over the
+    // steps bound the drift of exactly conserved momenta.
+    let (mut p_scale, mut l_scale) = (0.0, 0.0);
+    // The touching pairs that no intact bond holds.
+    let touching = |s: &State| -> std::collections::BTreeSet<(u32, u32)> {
+        let (c, b) = (&s.contacts, &s.bonds);
+        let bonded: std::collections::BTreeSet<(u32, u32)> = (0..b.len())
+            .filter(|&k| b.intact[k])
+            .map(|k| (b.i[k].min(b.j[k]), b.i[k].max(b.j[k])))
+            .collect();
+        (0..c.len())
+            .filter(|&k| c.overlap_m[k] > 0.0)
+            .map(|k| (c.i[k].min(c.j[k]), c.i[k].max(c.j[k])))
+            .filter(|ij| !bonded.contains(ij))
+            .collect()
+    };
+    let mut initial = None;
+    let mut formed = std::collections::BTreeSet::new();
+    for _ in 0..400 {
+        p.step(&mut s).unwrap();
+        let (pp, dt) = (&s.particles, s.clock.dt_s);
+        for q in 0..pp.len() {
+            let (f, x, v) = (
+                pp.force[q].length(),
+                pp.position[q].length(),
+                pp.velocity[q].length(),
+            );
+            p_scale += f * dt + pp.mass[q] * v;
+            l_scale += (x * f + pp.torque[q].abs()) * dt
+                + pp.mass[q] * x * v
+                + pp.inertia[q] * pp.spin[q].abs();
+        }
+        let now = touching(&s);
+        match &initial {
+            None => initial = Some(now),
+            Some(first) => formed.extend(now.difference(first).copied()),
+        }
+    }
+    let dp = (s.linear_momentum() - p0).length();
+    let dl = (s.angular_momentum() - l0).abs();
+    let eps = f64::EPSILON;
+    prop_assert!(
+        dp <= 16.0 * eps * p_scale,
+        "dP = {dp:e}, budget {:e}",
+        16.0 * eps * p_scale
+    );
+    prop_assert!(
+        dl <= 16.0 * eps * l_scale,
+        "dL = {dl:e}, budget {:e}",
+        16.0 * eps * l_scale
+    );
+    prop_assert!(
+        formed
+            .iter()
+            .any(|&(i, j)| j == projectile || i == projectile),
+        "the projectile never touched the cluster"
+    );
+    Ok(Some(Exercised {
+        breaks: s.cracks.len(),
+        new_contacts: formed.len(),
+    }))
+}
+
+#[test]
+fn random_bonded_clusters_conserve_momentum() {
+    let config = ProptestConfig {
+        cases: 64,
+        // the regressions file next to this one, as the proptest! macro finds it
+        source_file: Some(file!()),
+        failure_persistence: Some(Box::new(FileFailurePersistence::WithSource(
+            "proptest-regressions",
+        ))),
+        ..ProptestConfig::default()
+    };
+    let seen = std::cell::RefCell::new(Vec::new());
+    let mut runner = proptest::test_runner::TestRunner::new(config);
+    let result = runner.run(&cluster(), |c| {
+        if let Some(e) = cluster_run(&c)? {
+            seen.borrow_mut().push(e);
+        }
+        Ok(())
+    });
+    if let Err(e) = result {
+        panic!("{e}");
+    }
+    let seen = seen.into_inner();
+    let n = seen.len();
+    let broke = seen.iter().filter(|e| e.breaks > 0).count();
+    eprintln!(
+        "bonded clusters: {n} with bonds, {broke} broke bonds, all formed new contacts \
+         ({} in all, {} breaks in all)",
+        seen.iter().map(|e| e.new_contacts).sum::<usize>(),
+        seen.iter().map(|e| e.breaks).sum::<usize>()
+    );
+    // Every case forms a contact (cluster_run asserts the projectile's). Breaks depend on the
+    // strengths drawn: 22 to 35 of 65 clusters broke bonds over 13 runs (mean 28, binomial
+    // spread 4), so fewer than an eighth is a 4.7-sigma event of the generator, or a sign that
+    // breaks stopped happening.
+    assert!(4 * n >= 3 * 64, "only {n} of 64 cases had bonds");
+    assert!(
+        8 * broke >= n,
+        "only {broke} of {n} clusters broke a bond: the momentum checks barely saw breaks"
+    );
 }
 
 #[test]
