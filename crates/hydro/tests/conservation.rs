@@ -1,6 +1,7 @@
-//! Conservation of the pore network: fluid mass through random merges and splits, zero net
-//! pressure force of a closed domain, and the extreme corners of viscosity, bulk modulus and
-//! aperture on a bonded block driven by a borehole.
+//! Conservation of the pore network: fluid mass through random merges and splits with random
+//! apertures and the pressure forces on, zero net pressure force of a closed domain and on the
+//! particles, and the extreme corners of viscosity, bulk modulus and aperture on a bonded block
+//! driven by a borehole.
 
 use hfdem_bonds::{
     install_bonds, specimen::HexBlock, InstallOptions, ParallelBondParams, ParallelBonds,
@@ -12,6 +13,7 @@ use hfdem_hydro::{
 };
 use hfdem_particles::{Leapfrog, LinearContact, LinearContactParams};
 use proptest::prelude::*;
+use proptest::test_runner::{FileFailurePersistence, TestCaseError, TestRunner};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -66,80 +68,235 @@ fn cloud(rng: &mut ChaCha8Rng, columns: usize, rows: usize, r: f64) -> State {
     s
 }
 
-proptest! {
-    #![proptest_config(ProptestConfig::with_cases(64))]
-    /// Random small networks whose contacts open and close every few steps: injected + inflow
-    /// = stored change + outflow + released, to 1e-9 of the exchanged volume, at every step;
-    /// every closed domain's pressure forces sum to zero.
-    #[test]
-    fn fluid_mass_is_conserved_through_merges_and_splits(
-        seed in 0u64..1_000_000,
-        implicit in any::<bool>(),
-        log_mu in -9.0f64..0.0,
-        log_kf in 7.0f64..10.0,
-        drained in any::<bool>(),
-    ) {
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let r = 1e-3;
-        let mut state = cloud(&mut rng, 9, 8, r);
-        contacts(&mut state);
-        let centre = state.particles.position.iter().sum::<DVec2>() / state.particles.len() as f64;
-        let mut params = HydroParams::new(FluidParams {
-            viscosity_pa_s: 10f64.powf(log_mu),
-            bulk_modulus_pa: 10f64.powf(log_kf),
-            initial_aperture_m: 2e-5,
-            ..FluidParams::default()
-        });
-        params.update = if implicit { FluidUpdate::Implicit } else { FluidUpdate::Auto };
-        params.pressure_forces = false;
-        if drained {
-            params.boundaries = Boundaries {
-                left: Boundary::Drained { pressure_pa: 2e5 },
-                right: Boundary::Drained { pressure_pa: 0.0 },
-                ..Boundaries::sealed()
-            };
-        }
-        params.borehole = Some(Borehole {
-            centre_m: centre,
-            loading: BoreholeLoading::Rate { flow_rate_m3_s: 1e-5, initial_pressure_pa: 1e6 },
-        });
-        let mut net = PoreNetwork::new(params);
-        net.setup(&mut state).unwrap();
-        let mut rebuilds_seen = 0;
-        for step in 0..60 {
-            state.clock.dt_s = 10f64.powf(rng.random_range(-8.0..-4.0));
-            if let Err(e) = net.run(&mut state) {
-                if std::env::var("HYDRO_DEBUG").is_ok() {
-                    let t = net.topology();
-                    for d in 0..t.domain_count() {
-                        eprintln!("d {d}: V {:e} S {:e} P {:e} n {}", net.volumes()[d], net.stored()[d], net.pressures()[d], t.domain_half_edges(d as u32).len());
-                    }
-                }
-                panic!("{e}");
-            }
-            let out = net.readout().clone();
-            if std::env::var("HYDRO_DEBUG").is_ok() { eprintln!("step {step}: rebuilds {} max P {:e} released {:e} dt {:e} upd {:?} imp {}", out.rebuilds, out.max_pressure_pa, out.released_m3, state.clock.dt_s, out.update, out.implicit_domains); }
-            prop_assert!(out.mass_balance_error().abs() < 1e-9,
-                "step {step}: balance error {:e}", out.mass_balance_error());
-            for &p in net.pressures() {
-                prop_assert!(p.is_finite() && p >= 0.0);
-            }
-            for d in 0..net.topology().domain_count() as u32 {
-                let pr = net.pressures()[d as usize];
-                let sum = net.domain_force_sum(d);
-                prop_assert!(sum.length() <= 1e-12 * pr * 1e2 * r, "domain {d}: {sum:?}");
-            }
-            rebuilds_seen = out.rebuilds;
-            state.clock.time_s += state.clock.dt_s;
-            state.clock.step += 1;
-            // move every disk a little: contacts open and close
-            for i in 0..state.particles.len() {
-                state.particles.position[i] += DVec2::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)) * 0.01 * r;
-            }
-            contacts(&mut state);
-        }
-        prop_assert!(rebuilds_seen > 5, "only {rebuilds_seen} topology changes: the test would not test merges");
+/// The aperture `w0` of the random networks, m: none (impermeable rock: only the channels with
+/// a gap conduct) in a fifth of the cases, else log-uniform from 1e-8 to 1e-4.
+fn initial_aperture() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        1 => Just(0.0),
+        4 => (-8.0f64..-4.0).prop_map(|l| 10f64.powf(l)),
+    ]
+}
+
+/// One random network case.
+#[derive(Debug, Clone)]
+struct NetworkCase {
+    /// Seed of the cloud and of its moves.
+    seed: u64,
+    /// Backward Euler everywhere, else the automatic choice.
+    implicit: bool,
+    /// log10 of the viscosity in Pa s.
+    log_mu: f64,
+    /// log10 of the fluid bulk modulus in Pa.
+    log_kf: f64,
+    /// Aperture w0 of the touching channels, m.
+    w0: f64,
+    /// Left and right boundaries drained (at 0.2 and 0 MPa), else all sealed.
+    drained: bool,
+}
+
+fn network_case() -> impl Strategy<Value = NetworkCase> {
+    (
+        0u64..1_000_000,
+        any::<bool>(),
+        -9.0f64..0.0,
+        7.0f64..10.0,
+        initial_aperture(),
+        any::<bool>(),
+    )
+        .prop_map(
+            |(seed, implicit, log_mu, log_kf, w0, drained)| NetworkCase {
+                seed,
+                implicit,
+                log_mu,
+                log_kf,
+                w0,
+                drained,
+            },
+        )
+}
+
+/// Steps of one network run in which something happened.
+#[derive(Debug, Clone, Copy)]
+struct NetworkActivity {
+    /// The case's aperture w0, m.
+    w0: f64,
+    /// Steps in which the pressure forces on the particles were not all zero.
+    pushed: usize,
+    /// Steps in which more fluid than the balance tolerance flowed across the vertical line
+    /// through the borehole.
+    flowed: usize,
+}
+
+/// Runs the network of `c` for 60 steps of random moves and checks, at every step: the mass
+/// balance to 1e-9, finite non-negative pressures, every closed domain's pressure forces and
+/// all the forces the stage applied to the particles summing to zero.
+fn network_run(c: &NetworkCase) -> Result<NetworkActivity, TestCaseError> {
+    let NetworkCase {
+        seed,
+        implicit,
+        log_mu,
+        log_kf,
+        w0,
+        drained,
+    } = *c;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let r = 1e-3;
+    let mut state = cloud(&mut rng, 9, 8, r);
+    contacts(&mut state);
+    let centre = state.particles.position.iter().sum::<DVec2>() / state.particles.len() as f64;
+    let mut params = HydroParams::new(FluidParams {
+        viscosity_pa_s: 10f64.powf(log_mu),
+        bulk_modulus_pa: 10f64.powf(log_kf),
+        initial_aperture_m: w0,
+        ..FluidParams::default()
+    });
+    params.update = if implicit {
+        FluidUpdate::Implicit
+    } else {
+        FluidUpdate::Auto
+    };
+    prop_assert!(params.pressure_forces, "pressure forces are on by default");
+    if drained {
+        params.boundaries = Boundaries {
+            left: Boundary::Drained { pressure_pa: 2e5 },
+            right: Boundary::Drained { pressure_pa: 0.0 },
+            ..Boundaries::sealed()
+        };
     }
+    params.borehole = Some(Borehole {
+        centre_m: centre,
+        loading: BoreholeLoading::Rate {
+            flow_rate_m3_s: 1e-5,
+            initial_pressure_pa: 1e6,
+        },
+    });
+    let mut net = PoreNetwork::new(params);
+    net.setup(&mut state).unwrap();
+    let mut rebuilds_seen = 0;
+    let (mut pushed, mut flowed) = (0, 0);
+    for step in 0..60 {
+        state.clock.dt_s = 10f64.powf(rng.random_range(-8.0..-4.0));
+        state.particles.clear_forces();
+        if let Err(e) = net.run(&mut state) {
+            if std::env::var("HYDRO_DEBUG").is_ok() {
+                let t = net.topology();
+                for d in 0..t.domain_count() {
+                    eprintln!(
+                        "d {d}: V {:e} S {:e} P {:e} n {}",
+                        net.volumes()[d],
+                        net.stored()[d],
+                        net.pressures()[d],
+                        t.domain_half_edges(d as u32).len()
+                    );
+                }
+            }
+            panic!("{e}");
+        }
+        let out = net.readout().clone();
+        if std::env::var("HYDRO_DEBUG").is_ok() {
+            eprintln!(
+                "step {step}: rebuilds {} max P {:e} released {:e} dt {:e} upd {:?} imp {}",
+                out.rebuilds,
+                out.max_pressure_pa,
+                out.released_m3,
+                state.clock.dt_s,
+                out.update,
+                out.implicit_domains
+            );
+        }
+        prop_assert!(
+            out.mass_balance_error().abs() < 1e-9,
+            "step {step}: balance error {:e}",
+            out.mass_balance_error()
+        );
+        for &p in net.pressures() {
+            prop_assert!(p.is_finite() && p >= 0.0);
+        }
+        for d in 0..net.topology().domain_count() as u32 {
+            let pr = net.pressures()[d as usize];
+            let sum = net.domain_force_sum(d);
+            prop_assert!(sum.length() <= 1e-12 * pr * 1e2 * r, "domain {d}: {sum:?}");
+        }
+        // The pressure forces on the particles: the closed domains' sums, each zero to
+        // the tolerance above.
+        let p = &state.particles;
+        let total: DVec2 = p.force.iter().sum();
+        let magnitude: f64 = p.force.iter().map(|f| f.length()).sum();
+        let tol: f64 = net.pressures().iter().map(|&pr| 1e-12 * pr * 1e2 * r).sum();
+        prop_assert!(
+            total.length() <= tol,
+            "step {step}: pressure forces sum to {total:?}, tolerance {tol:e}"
+        );
+        pushed += (magnitude > 0.0) as usize;
+        // Fluid moved between domains: the channels across a vertical line through the
+        // borehole carried more fluid this step than the balance tolerance, so that an error
+        // in moving it would show in the balance.
+        let scale = out.initial_stored_m3 + out.injected_m3.abs() + out.inflow_m3;
+        let moved = net.flow_across_x(&state, centre.x).abs() * state.clock.dt_s;
+        flowed += (moved > 1e-9 * scale) as usize;
+        rebuilds_seen = out.rebuilds;
+        state.clock.time_s += state.clock.dt_s;
+        state.clock.step += 1;
+        // move every disk a little: contacts open and close
+        for i in 0..state.particles.len() {
+            state.particles.position[i] +=
+                DVec2::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)) * 0.01 * r;
+        }
+        contacts(&mut state);
+    }
+    prop_assert!(
+        rebuilds_seen > 5,
+        "only {rebuilds_seen} topology changes: the test would not test merges"
+    );
+    Ok(NetworkActivity { w0, pushed, flowed })
+}
+
+/// Random small networks whose contacts open and close every few steps, with random aperture
+/// `w0` and the pressure forces on (the default): injected + inflow = stored change + outflow +
+/// released, to 1e-9 of the exchanged volume, at every step ([`network_run`]). Every case must
+/// push the particles (the borehole starts at 1 MPa), and in at least half the cases with
+/// `w0 > 0` more fluid than that tolerance must flow between domains, so that the balance is
+/// not just the injection.
+#[test]
+fn fluid_mass_is_conserved_through_merges_and_splits() {
+    let config = ProptestConfig {
+        cases: 64,
+        // the regressions file next to this one, as the proptest! macro finds it
+        source_file: Some(file!()),
+        failure_persistence: Some(Box::new(FileFailurePersistence::WithSource(
+            "proptest-regressions",
+        ))),
+        ..ProptestConfig::default()
+    };
+    let seen = std::cell::RefCell::new(Vec::new());
+    let mut runner = TestRunner::new(config);
+    let result = runner.run(&network_case(), |c| {
+        let a = network_run(&c)?;
+        prop_assert!(a.pushed > 0, "the pressure forces never acted");
+        seen.borrow_mut().push(a);
+        Ok(())
+    });
+    if let Err(e) = result {
+        panic!("{e}");
+    }
+    let seen = seen.into_inner();
+    let open: Vec<&NetworkActivity> = seen.iter().filter(|a| a.w0 > 0.0).collect();
+    let flowing = open.iter().filter(|a| a.flowed > 0).count();
+    eprintln!(
+        "networks: {} cases, {} with w0 > 0, {flowing} of them with flow across the borehole \
+         line; pressure forces in {:.0} % of the steps",
+        seen.len(),
+        open.len(),
+        100.0 * seen.iter().map(|a| a.pushed).sum::<usize>() as f64 / (60 * seen.len()) as f64
+    );
+    // Flow across the line needs a pressure difference left at the end of a step (low
+    // viscosities equalise the pressures within the step) and a wide enough aperture. Observed:
+    // 45 to 50 of 52 to 56 cases with w0 > 0 per run, over 3 runs.
+    assert!(
+        2 * flowing >= open.len() && !open.is_empty(),
+        "fluid flowed in only {flowing} of {} cases with w0 > 0",
+        open.len()
+    );
 }
 
 /// Contact, bonds, the pore network with `params` and leapfrog with local damping 0.7.
