@@ -43,7 +43,9 @@ impl Default for LinearContactParams {
 }
 
 /// Particles per task of the pair stage (fixed, so results never depend on thread count).
-const BLOCK: usize = 2048;
+/// Re-exported, hidden, as `hfdem_particles::PAIR_BLOCK_PARTICLES` for the tests that must
+/// span several tasks.
+pub const BLOCK: usize = 2048;
 
 /// Particle-wall contact candidates (structure of arrays), sorted by (particle, wall, feature).
 #[derive(Debug, Clone, Default)]
@@ -667,9 +669,16 @@ mod tests {
             shear_stiffness_n_m: 0.4 * kn,
             friction: 0.5,
         };
-        let kernels = PairKernel::ALL.into_iter().filter(|k| k.supported());
-        for (kernel, materials) in
-            kernels.flat_map(|k| [(k, vec![mat(1e7)]), (k, vec![mat(1e7), mat(3e7)])])
+        // The forms this CPU runs; the others are reported as skipped in the test output.
+        let kernels = hfdem_kernels::test_support::forms_or_report_skips(
+            "contact::tests::stage_slots_are_bit_identical_to_the_scalar_law",
+        );
+        assert!(
+            kernels.contains(&PairKernel::TwoLane) && kernels.contains(&PairKernel::LanesPortable)
+        );
+        for (kernel, materials) in kernels
+            .into_iter()
+            .flat_map(|k| [(k, vec![mat(1e7)]), (k, vec![mat(1e7), mat(3e7)])])
         {
             let n_mat = materials.len();
             let mut s = State::new(materials);
