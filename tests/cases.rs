@@ -187,6 +187,7 @@ fn restitution_wet_critical_stokes_number_follows_the_film_gap_ratio() {
             &[
                 "setup.viscosities_pa_s=[0.025]",
                 "setup.stokes_numbers=[2,5,8,10,15,20,50]",
+                "setup.compare_at_stokes=[50]",
                 "setup.min_gap_m=4e-6",
             ],
         ),
