@@ -1048,3 +1048,35 @@ fn a_rock_file_is_checked_as_an_inline_rock() {
         "{msg}"
     );
 }
+
+#[test]
+fn settings_only_the_first_seed_or_the_rock_file_would_read_are_refused() {
+    refused(
+        "hydrofrac",
+        &["setup.specimen.seeds=[1, 2]"],
+        &["setup.specimen.seeds: the hydrofrac case runs the first seed only"],
+    );
+    refused(
+        "hydrofrac",
+        &["setup.tension.specimen.seeds=[1, 2]"],
+        &["setup.tension.specimen.seeds"],
+    );
+    refused(
+        "darcy-permeability",
+        &["setup.specimen.seeds=[1, 2]"],
+        &["setup.specimen.seeds: the darcy-permeability case runs the first seed only"],
+    );
+    refused(
+        "ucs",
+        &["setup.rock_file=\"rock.ron\"", "setup.rock.friction=0.6"],
+        &["setup.rock: setup.rock_file gives the rock"],
+    );
+    refused(
+        "brazilian",
+        &["setup.specimen.genesis.width_m=0.05"],
+        &[
+            "setup.specimen.genesis.width_m: the brazilian case",
+            "largest diameter",
+        ],
+    );
+}

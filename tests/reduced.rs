@@ -123,6 +123,8 @@ fn brazilian_reduced_passes_on_any_thread_count() {
         &[
             "setup.specimen.seeds=[3]",
             "setup.diameters_m=[0.02]",
+            "setup.specimen.genesis.width_m=0.02",
+            "setup.specimen.genesis.height_m=0.02",
             &format!(
                 "setup.specimen.file=\"{}/bz-{{d}}-{{seed}}.json\"",
                 tmp("bz")

@@ -76,9 +76,10 @@ impl Case for DarcyPermeability {
         }
     }
     fn validate(&self, _sc: &Scenario, c: &mut Check) {
-        lab_checks(c, "setup", &self.rock, &self.specimen);
+        lab_checks(c, "setup", &self.rock, &self.rock_file, &self.specimen);
         fluid_param_checks(c, "setup.fluid", &self.fluid);
         unread_rock_fields(c, &self.rock);
+        crate::cases::lab::one_seed(c, "setup.specimen", Self::KIND, &self.specimen);
         if self.fluid.initial_aperture_m != FluidParams::default().initial_aperture_m {
             c.unused(
                 "setup.fluid.initial_aperture_m",

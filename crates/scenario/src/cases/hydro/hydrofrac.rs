@@ -539,7 +539,13 @@ pub fn run(
 
 /// The checks of a `Hydrofrac` set-up at `path`.
 pub(crate) fn hydrofrac_checks(c: &mut Check, path: &str, s: &Hydrofrac) {
-    lab_checks(c, path, &s.rock, &s.specimen);
+    lab_checks(c, path, &s.rock, &s.rock_file, &s.specimen);
+    let kind = if path == "setup" {
+        "hydrofrac"
+    } else {
+        "hydrofrac sweep"
+    };
+    super::super::lab::one_seed(c, &format!("{path}.specimen"), kind, &s.specimen);
     fluid_param_checks(c, &format!("{path}.fluid"), &s.fluid);
     let g = &s.specimen.genesis;
     let rmax = g.radii.max_radius_m();
@@ -600,6 +606,12 @@ pub(crate) fn hydrofrac_checks(c: &mut Check, path: &str, s: &Hydrofrac) {
             grip_depth_radii,
         } => {
             specimen_checks(c, &format!("{path}.tension.specimen"), specimen);
+            super::super::lab::one_seed(
+                c,
+                &format!("{path}.tension.specimen"),
+                "hydrofrac",
+                specimen,
+            );
             c.positive(
                 &format!("{path}.tension.strain_rate_1_s"),
                 *strain_rate_1_s,

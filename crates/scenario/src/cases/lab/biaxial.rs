@@ -57,7 +57,7 @@ impl Case for Biaxial {
         super::unused_note(block, "setup")
     }
     fn validate(&self, _sc: &Scenario, c: &mut Check) {
-        lab_checks(c, "setup", &self.rock, &self.specimen);
+        lab_checks(c, "setup", &self.rock, &self.rock_file, &self.specimen);
         c.positive("setup.strain_rate_1_s", self.strain_rate_1_s, " 1/s");
         c.list(
             "setup.confinements_pa",

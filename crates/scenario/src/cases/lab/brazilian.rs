@@ -61,7 +61,7 @@ impl Case for Brazilian {
         super::unused_note(block, "setup")
     }
     fn validate(&self, _sc: &Scenario, c: &mut Check) {
-        lab_checks(c, "setup", &self.rock, &self.specimen);
+        lab_checks(c, "setup", &self.rock, &self.rock_file, &self.specimen);
         c.positive("setup.strain_rate_1_s", self.strain_rate_1_s, " 1/s");
         let rmax = self.specimen.genesis.radii.max_radius_m();
         // each disk is cut from a square genesis box of side D, which holds at most
@@ -92,6 +92,18 @@ impl Case for Brazilian {
             self.reference_size_exponent,
             "",
         );
+        // each disk is made in a D x D box: the genesis box must not say otherwise
+        let g = &self.specimen.genesis;
+        let d_max = self.diameters_m.iter().copied().fold(0.0, f64::max);
+        let valid = d_max > 0.0 && d_max <= super::max_box_area_m2(g).sqrt();
+        for (name, v) in [("width_m", g.width_m), ("height_m", g.height_m)] {
+            if valid && v != d_max {
+                c.unused(
+                    &format!("setup.specimen.genesis.{name}"),
+                    format!("setup.specimen.genesis.{name}: the brazilian case makes each disk in a D x D box of setup.diameters_m; set it to the largest diameter, {d_max} m"),
+                );
+            }
+        }
     }
     fn run(&self, sc: &Scenario, ctx: &mut CaseContext) -> Result<CaseOutcome, ScenarioError> {
         run(sc, self, ctx)

@@ -54,10 +54,36 @@ impl LabSpecimens {
     }
 }
 
-/// The rock, genesis and seeds of a lab case (`prefix.rock`, `prefix.specimen`).
-pub(crate) fn lab_checks(c: &mut Check, prefix: &str, rock: &Rock, sp: &LabSpecimens) {
+/// The rock, genesis and seeds of a lab case (`prefix.rock`, `prefix.rock_file`,
+/// `prefix.specimen`): a `rock_file` replaces the inline rock, so both at once are refused.
+pub(crate) fn lab_checks(
+    c: &mut Check,
+    prefix: &str,
+    rock: &Rock,
+    rock_file: &Option<String>,
+    sp: &LabSpecimens,
+) {
     rock_checks(c, &format!("{prefix}.rock"), rock);
+    if rock_file.is_some() && *rock != Rock::default() {
+        c.unused(
+            &format!("{prefix}.rock"),
+            format!("{prefix}.rock: {prefix}.rock_file gives the rock and replaces it; remove one of the two"),
+        );
+    }
     specimen_checks(c, &format!("{prefix}.specimen"), sp);
+}
+
+/// A case that runs only the first seed of `sp` (at `path`) refuses more.
+pub(crate) fn one_seed(c: &mut Check, path: &str, kind: &str, sp: &LabSpecimens) {
+    if sp.seeds.len() > 1 {
+        c.unused(
+            &format!("{path}.seeds"),
+            format!(
+                "{path}.seeds: the {kind} case runs the first seed only ({} given); give one",
+                sp.seeds.len()
+            ),
+        );
+    }
 }
 
 /// `path.name`, or `name` for an empty `path` (a rock file's own fields).

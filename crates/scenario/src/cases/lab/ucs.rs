@@ -71,7 +71,7 @@ impl Case for Ucs {
         super::unused_note(block, "setup")
     }
     fn validate(&self, _sc: &Scenario, c: &mut Check) {
-        lab_checks(c, "setup", &self.rock, &self.specimen);
+        lab_checks(c, "setup", &self.rock, &self.rock_file, &self.specimen);
         c.positive("setup.strain_rate_1_s", self.strain_rate_1_s, " 1/s");
         c.positive("setup.grip_depth_radii", self.grip_depth_radii, "");
         if !self.with_tension && self.grip_depth_radii != default_grip_depth_radii() {
