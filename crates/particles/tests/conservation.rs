@@ -246,6 +246,49 @@ fn build(c: &Cloud, l: Layout) -> (State, f64) {
     (state, dt)
 }
 
+/// The forces and moments of the step just taken (`x`: positions at its start) sum to zero
+/// within `FORCE_SUM_TOL_EPS` machine epsilons of their scale (the sum of the contact forces'
+/// magnitudes, and of their moment arms and torques); `f_worst` and `m_worst` keep the largest
+/// sums as fractions of those tolerances.
+fn balance(
+    state: &State,
+    x: &[DVec2],
+    f_worst: &mut f64,
+    m_worst: &mut f64,
+) -> Result<(), TestCaseError> {
+    let p = &state.particles;
+    let (mut sum, mut moment) = (DVec2::ZERO, 0.0);
+    for ((f, t), x) in p.force.iter().zip(&p.torque).zip(x) {
+        sum += *f;
+        moment += cross(*x, *f) + t;
+    }
+    let cl = &state.contacts;
+    let (mut f_scale, mut m_scale) = (0.0, 0.0);
+    for k in 0..cl.len() {
+        let (i, j) = (cl.i[k] as usize, cl.j[k] as usize);
+        let f = cl.force_on_j_n[k].length();
+        f_scale += 2.0 * f;
+        m_scale += f * (x[i].length() + x[j].length())
+            + cl.torque_n_m[k][0].abs()
+            + cl.torque_n_m[k][1].abs();
+    }
+    let f_tol = FORCE_SUM_TOL_EPS * EPS * f_scale;
+    let m_tol = FORCE_SUM_TOL_EPS * EPS * m_scale;
+    prop_assert!(
+        sum.length() <= f_tol,
+        "sum of forces {sum:?} N, tolerance {f_tol:.3e}"
+    );
+    prop_assert!(
+        moment.abs() <= m_tol,
+        "sum of moments {moment:.3e} N m, tolerance {m_tol:.3e}"
+    );
+    if f_scale > 0.0 {
+        *f_worst = f_worst.max(sum.length() / f_tol);
+        *m_worst = m_worst.max(moment.abs() / m_tol);
+    }
+    Ok(())
+}
+
 /// Round-off scales of the momenta: `sum m |v|` and `sum m |x| |v| + I |w|`.
 fn momentum_scales(s: &State) -> (f64, f64) {
     let p = &s.particles;
@@ -651,37 +694,7 @@ fn contact_stage_forces_sum_to_zero() {
             for _ in 0..100 {
                 let x = state.particles.position.clone();
                 pipe.step(&mut state).unwrap();
-                let p = &state.particles;
-                let mut sum = DVec2::ZERO;
-                let mut moment = 0.0;
-                for ((f, t), x) in p.force.iter().zip(&p.torque).zip(&x) {
-                    sum += *f;
-                    moment += cross(*x, *f) + t;
-                }
-                let cl = &state.contacts;
-                let (mut f_scale, mut m_scale) = (0.0, 0.0);
-                for k in 0..cl.len() {
-                    let (i, j) = (cl.i[k] as usize, cl.j[k] as usize);
-                    let f = cl.force_on_j_n[k].length();
-                    f_scale += 2.0 * f;
-                    m_scale += f * (x[i].length() + x[j].length())
-                        + cl.torque_n_m[k][0].abs()
-                        + cl.torque_n_m[k][1].abs();
-                }
-                let f_tol = FORCE_SUM_TOL_EPS * EPS * f_scale;
-                let m_tol = FORCE_SUM_TOL_EPS * EPS * m_scale;
-                prop_assert!(
-                    sum.length() <= f_tol,
-                    "sum of forces {sum:?} N, tolerance {f_tol:.3e}"
-                );
-                prop_assert!(
-                    moment.abs() <= m_tol,
-                    "sum of moments {moment:.3e} N m, tolerance {m_tol:.3e}"
-                );
-                if f_scale > 0.0 {
-                    f_worst = f_worst.max(sum.length() / f_tol);
-                    m_worst = m_worst.max(moment.abs() / m_tol);
-                }
+                balance(&state, &x, &mut f_worst, &mut m_worst)?;
             }
             Ok(vec![
                 ("force sum / tolerance", f_worst),
@@ -738,36 +751,11 @@ fn clouds_spanning_several_pair_blocks_balance_forces_and_momentum() {
             for _ in 0..layout.steps / 10 {
                 let x = state.particles.position.clone();
                 pipe.step(&mut state).unwrap();
-                let p = &state.particles;
-                let (mut sum, mut moment) = (DVec2::ZERO, 0.0);
-                for ((f, t), x) in p.force.iter().zip(&p.torque).zip(&x) {
-                    sum += *f;
-                    moment += cross(*x, *f) + t;
-                }
+                balance(&state, &x, &mut f_worst, &mut m_worst)?;
                 let cl = &state.contacts;
-                let (mut f_scale, mut m_scale) = (0.0, 0.0);
                 for k in 0..cl.len() {
                     let (i, j) = (cl.i[k] as usize, cl.j[k] as usize);
-                    let f = cl.force_on_j_n[k].length();
-                    f_scale += 2.0 * f;
-                    m_scale += f * (x[i].length() + x[j].length())
-                        + cl.torque_n_m[k][0].abs()
-                        + cl.torque_n_m[k][1].abs();
                     across += (i / b != j / b && cl.overlap_m[k] > 0.0) as usize;
-                }
-                let f_tol = FORCE_SUM_TOL_EPS * EPS * f_scale;
-                let m_tol = FORCE_SUM_TOL_EPS * EPS * m_scale;
-                prop_assert!(
-                    sum.length() <= f_tol,
-                    "sum of forces {sum:?} N, tolerance {f_tol:.3e}"
-                );
-                prop_assert!(
-                    moment.abs() <= m_tol,
-                    "sum of moments {moment:.3e} N m, tolerance {m_tol:.3e}"
-                );
-                if f_scale > 0.0 {
-                    f_worst = f_worst.max(sum.length() / f_tol);
-                    m_worst = m_worst.max(moment.abs() / m_tol);
                 }
                 let (a, b) = momentum_scales(&state);
                 p_scale = p_scale.max(a);
