@@ -1080,3 +1080,40 @@ fn settings_only_the_first_seed_or_the_rock_file_would_read_are_refused() {
         ],
     );
 }
+
+#[test]
+fn hydrofrac_refuses_bad_stresses_borehole_and_rates_naming_the_range() {
+    let p = common::scenarios().join("hydrofrac.ron");
+    for (set, field, range) in [
+        ("setup.sigma_x_pa=-6e6", "setup.sigma_x_pa", "(0, 1e9] Pa"),
+        ("setup.sigma_y_pa=0", "setup.sigma_y_pa", "(0, 1e9] Pa"),
+        (
+            "setup.borehole_radius_m=0.2",
+            "setup.borehole_radius_m",
+            "less than a quarter of the block",
+        ),
+        (
+            "setup.injection=Rate(flow_rate_m3_s: 0, initial_pressure_pa: 8e6)",
+            "setup.injection.flow_rate_m3_s",
+            "(0, 1000]",
+        ),
+        (
+            "setup.start.unbalanced_force_ratio=0",
+            "setup.start.unbalanced_force_ratio",
+            "(0, 1e-2]",
+        ),
+        ("setup.start.ease_s=-1", "setup.start.ease_s", "(0, 1e3] s"),
+    ] {
+        let e = err(&p, &[set]);
+        assert_eq!(e.exit_code(), 2, "{set}: {e}");
+        let msg = e.to_string();
+        assert!(
+            msg.contains(field) && msg.contains(range) && msg.contains(set),
+            "{set}: `{field}` / `{range}` not in: {msg}"
+        );
+    }
+    let lr = common::scenarios().join("hydrofrac-loading-rate.ron");
+    let e = err(&lr, &["setup.strain_rates_1_s=[0.0, 1.0]"]);
+    assert_eq!(e.exit_code(), 2, "{e}");
+    assert!(e.to_string().contains("setup.strain_rates_1_s"), "{e}");
+}

@@ -55,3 +55,68 @@ fn hydrofrac_breaks_a_small_block_from_its_borehole() {
         .text;
     assert!(table.lines().count() > 10);
 }
+
+/// The small block of `hydrofrac_breaks_a_small_block_from_its_borehole`, its packing in `tag`.
+fn small(tag: &str) -> Vec<String> {
+    let d = dir(tag);
+    vec![
+        "setup.specimen.genesis.width_m=0.03".to_string(),
+        "setup.specimen.genesis.height_m=0.03".into(),
+        "setup.specimen.genesis.stress_install=Servo".into(),
+        format!(
+            "setup.specimen.file=\"{}/block-{{seed}}.json\"",
+            d.display()
+        ),
+        "setup.borehole_radius_m=4e-3".into(),
+        "setup.tension=Given(tensile_strength_pa: 3.6e6)".into(),
+        "setup.injection=Rate(flow_rate_m3_s: 1e-4, initial_pressure_pa: 6e6)".into(),
+        "setup.start.ease_s=2e-4".into(),
+    ]
+}
+
+#[test]
+fn the_block_is_in_equilibrium_before_injection() {
+    let sets = small("eq");
+    let refs: Vec<&str> = sets.iter().map(String::as_str).collect();
+    let s = run_with_threads(&load("hydrofrac", &refs), 2);
+    for name in [
+        "unbalanced force ratio at the end of the confinement",
+        "wall stress error at the end of the confinement",
+        "unbalanced force ratio at the end of the hold",
+    ] {
+        let m = metric(&s, name);
+        assert_eq!(m.pass, Some(true), "{name}: {}", m.value);
+    }
+    let ratio = metric(&s, "unbalanced force ratio at the end of the confinement").value;
+    assert!(ratio > 0.0 && ratio < 1e-4, "ratio {ratio}");
+    let start = metric(&s, "start pressure of the borehole").value;
+    assert_eq!(start, 6.0, "eased to the rate's initial pressure (MPa)");
+    // the first sample follows the easing: no jump from the start pressure
+    let first = s
+        .series
+        .iter()
+        .find(|x| x.name == "borehole-pressure")
+        .unwrap()
+        .points[0]
+        .1;
+    assert!((first - 6.0).abs() < 0.05, "first sample {first} MPa");
+}
+
+#[test]
+fn sigma_max_along_x_gives_a_fracture_along_x() {
+    let mut sets = small("x");
+    sets.push("setup.sigma_x_pa=10e6".into());
+    sets.push("setup.sigma_y_pa=6e6".into());
+    let refs: Vec<&str> = sets.iter().map(String::as_str).collect();
+    let s = run_with_threads(&load("hydrofrac", &refs), 2);
+    let m = metric(
+        &s,
+        "angle between the borehole fracture's axis and sigma_max (along x)",
+    );
+    // along x: nearer x than y (a fracture across sigma_max would be 90 degrees off)
+    assert!(
+        m.value < 30.0,
+        "the fracture lies {} degrees off x, sigma_max's axis",
+        m.value
+    );
+}

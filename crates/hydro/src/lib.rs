@@ -11,8 +11,11 @@
 //!   of centres minus the disk sectors inside it, floored at `min_volume_fraction A_polygon t`.
 //! - Channel aperture: intact bond or touching pair `a = w0 F0 / (F0 + F_n)` (closing under the
 //!   compressive normal force `F_n`, `F0 = sigma0 (R_A + R_B) t`: Hazzard et al. 2002 form);
-//!   a broken bond whose disks separated `a = w0 + gap` while `gap < ratio (R_A + R_B) / 2`,
-//!   beyond which the pair is no edge (the domains merge). `w0 = 0`: impermeable rock.
+//!   a broken bond whose disks separated `a = w + gap` while `gap < ratio (R_A + R_B) / 2`,
+//!   beyond which the pair is no edge (the domains merge). `w0 = 0`: impermeable rock. A broken
+//!   pair's base aperture is `w = max(w0, w_r)`, the residual aperture `w_r` of a fresh crack
+//!   (closing under compression as above), so a crack conducts in impermeable rock too (the
+//!   study: channels "closed until the parallel bond breaks"); intact pairs use `w = w0`.
 //! - Cubic law: `q = c (P_A - P_B)`, `c = a^3 t / (12 mu L)`, `L = R_A + R_B` (T2.21).
 //! - Storage: each domain holds a fluid store `S` (the volume its fluid would take at zero
 //!   pressure, i.e. mass over the reference density). `dS = sum q dt` exactly, and

@@ -19,6 +19,13 @@ pub struct FluidParams {
     /// Closure under compression: `a = w0 F0 / (F0 + Fn)` with `F0 = sigma0 (R_A + R_B) t`;
     /// this is `sigma0` in Pa, the normal stress at which the aperture halves. Valid: > 0.
     pub half_closure_stress_pa: f64,
+    /// Residual aperture `w_r` of a broken bond, m: the channel of a broken pair has the base
+    /// aperture `max(w0, w_r)` (closing under compression like an intact one, `+ gap` once the
+    /// disks separate), so a crack conducts even in impermeable rock (`w0 = 0`; the study's
+    /// channels are "closed until the parallel bond breaks"). Default 1e-5 m, the study's
+    /// largest `w0`: a fresh crack conducts at least like the most permeable intact rock it
+    /// used. Valid: 0 ..= 1e-3.
+    pub broken_aperture_m: f64,
     /// A broken bond whose disks have separated stays a channel of aperture `w0 + gap` while
     /// `gap < ratio (R_A + R_B) / 2`; beyond that the pair is no edge and the domains on both
     /// sides merge. Valid: 0 ..= 10.
@@ -36,6 +43,7 @@ impl Default for FluidParams {
             viscosity_pa_s: 1e-3,
             bulk_modulus_pa: 2.2e9,
             initial_aperture_m: 1e-7,
+            broken_aperture_m: 1e-5,
             half_closure_stress_pa: 10e6,
             open_crack_max_gap_ratio: 0.5,
             min_volume_fraction: 0.05,
@@ -151,6 +159,18 @@ pub enum BoreholeLoading {
         /// dP/dt, Pa/s.
         rate_pa_s: f64,
     },
+    /// Prescribed pressure easing from `from_pa` to `to_pa` over `duration_s` along a half
+    /// cosine, `P = from + (to - from) (1 - cos(pi t / T)) / 2` (no jump in pressure or in its
+    /// rate at either end), then held at `to_pa`: a borehole brought to its start pressure
+    /// without a shock.
+    Ease {
+        /// Pressure at t = 0, Pa.
+        from_pa: f64,
+        /// Pressure from `duration_s` on, Pa.
+        to_pa: f64,
+        /// Length of the easing T, s.
+        duration_s: f64,
+    },
     /// Prescribed pressure held in stages (the last stage holds for ever).
     Staged {
         /// The stages, in time order.
@@ -167,6 +187,16 @@ impl BoreholeLoading {
                 start_pa,
                 rate_pa_s,
             } => Some(start_pa + rate_pa_s * t),
+            Self::Ease {
+                from_pa,
+                to_pa,
+                duration_s,
+            } => Some(if t >= *duration_s {
+                *to_pa
+            } else {
+                let f = 0.5 * (1.0 - (std::f64::consts::PI * t.max(0.0) / duration_s).cos());
+                from_pa + (to_pa - from_pa) * f
+            }),
             Self::Staged { stages } => stages
                 .iter()
                 .find(|s| t < s.until_s)
@@ -232,6 +262,7 @@ impl HydroParams {
         check("fluid.viscosity_pa_s", f.viscosity_pa_s, 1e-12, 1e4)?;
         check("fluid.bulk_modulus_pa", f.bulk_modulus_pa, 1e5, 1e11)?;
         check("fluid.initial_aperture_m", f.initial_aperture_m, 0.0, 1e-3)?;
+        check("fluid.broken_aperture_m", f.broken_aperture_m, 0.0, 1e-3)?;
         check(
             "fluid.half_closure_stress_pa",
             f.half_closure_stress_pa,
@@ -270,7 +301,11 @@ impl HydroParams {
                     flow_rate_m3_s,
                     initial_pressure_pa,
                 } => {
-                    check("borehole.flow_rate_m3_s", *flow_rate_m3_s, 0.0, 1e3)?;
+                    if !(*flow_rate_m3_s > 0.0 && *flow_rate_m3_s <= 1e3) {
+                        return Err(format!(
+                            "borehole.flow_rate_m3_s = {flow_rate_m3_s} is outside the valid range (0, 1000]"
+                        ));
+                    }
                     check(
                         "borehole.initial_pressure_pa",
                         *initial_pressure_pa,
@@ -283,7 +318,20 @@ impl HydroParams {
                     rate_pa_s,
                 } => {
                     check("borehole.start_pa", *start_pa, 0.0, 1e10)?;
-                    check("borehole.rate_pa_s", *rate_pa_s, 0.0, 1e15)?;
+                    if !(*rate_pa_s > 0.0 && *rate_pa_s <= 1e15) {
+                        return Err(format!(
+                            "borehole.rate_pa_s = {rate_pa_s} is outside the valid range (0, 1e15]"
+                        ));
+                    }
+                }
+                BoreholeLoading::Ease {
+                    from_pa,
+                    to_pa,
+                    duration_s,
+                } => {
+                    check("borehole.from_pa", *from_pa, 0.0, 1e10)?;
+                    check("borehole.to_pa", *to_pa, 0.0, 1e10)?;
+                    check("borehole.duration_s", *duration_s, 1e-12, 1e6)?;
                 }
                 BoreholeLoading::Staged { stages } => {
                     if stages.is_empty() {
@@ -307,5 +355,45 @@ impl HydroParams {
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ease_starts_and_ends_without_a_jump() {
+        let l = BoreholeLoading::Ease {
+            from_pa: 1e6,
+            to_pa: 9e6,
+            duration_s: 2e-3,
+        };
+        assert_eq!(l.pressure_at(0.0), Some(1e6));
+        assert_eq!(l.pressure_at(1e-3), Some(5e6));
+        assert_eq!(l.pressure_at(2e-3), Some(9e6));
+        assert_eq!(l.pressure_at(1.0), Some(9e6));
+        // zero rate at both ends: the first and last small intervals change far less than a
+        // linear ramp's
+        let h = 1e-6;
+        let linear = 8e6 * h / 2e-3;
+        let first = l.pressure_at(h).unwrap() - 1e6;
+        let last = 9e6 - l.pressure_at(2e-3 - h).unwrap();
+        assert!(
+            first < 0.01 * linear && last < 0.01 * linear,
+            "{first} {last} {linear}"
+        );
+        let bad = BoreholeLoading::Ease {
+            from_pa: 0.0,
+            to_pa: 1e6,
+            duration_s: 0.0,
+        };
+        let mut p = HydroParams::new(FluidParams::default());
+        p.borehole = Some(Borehole {
+            centre_m: DVec2::ZERO,
+            loading: bad,
+        });
+        let e = p.validate().unwrap_err();
+        assert!(e.contains("borehole.duration_s"), "{e}");
     }
 }

@@ -404,7 +404,10 @@ fn place(
 }
 
 /// Mean net force on the free particles over the mean contact force (PFC's "mean unbalanced
-/// force ratio"); 0 when nothing touches. Read after a step (the forces of that step).
+/// force ratio"); 0 when nothing touches. The mean contact force is taken over the force
+/// carriers between particles: every touching contact and every intact parallel bond (a bonded
+/// touching pair counts twice, once per carrier; a packing without bonds is unchanged). Read
+/// after a step (the forces of that step).
 pub fn unbalanced_force_ratio(state: &State) -> f64 {
     let p = &state.particles;
     let c = &state.contacts;
@@ -412,6 +415,13 @@ pub fn unbalanced_force_ratio(state: &State) -> f64 {
     for k in 0..c.len() {
         if c.overlap_m[k] > 0.0 {
             fc += c.force_on_j_n[k].length();
+            nc += 1;
+        }
+    }
+    let b = &state.bonds;
+    for k in 0..b.len() {
+        if b.intact[k] {
+            fc += b.force_on_j_n[k].length();
             nc += 1;
         }
     }

@@ -50,8 +50,11 @@ pub struct PoreNetwork {
     cand_key: Vec<u64>,
     cand_contact: Vec<u32>,
     cand_bond: Vec<u32>,
+    /// Whether the candidate edge is a broken bond (a crack's pair).
+    cand_crack: Vec<bool>,
     edge_contact: Vec<u32>,
     edge_bond: Vec<u32>,
+    edge_crack: Vec<bool>,
     bond_keys: Vec<(u64, u32)>,
     crack_keys: Vec<u64>,
     open_cracks: Vec<u64>,
@@ -158,8 +161,10 @@ impl PoreNetwork {
             cand_key: Vec::new(),
             cand_contact: Vec::new(),
             cand_bond: Vec::new(),
+            cand_crack: Vec::new(),
             edge_contact: Vec::new(),
             edge_bond: Vec::new(),
+            edge_crack: Vec::new(),
             bond_keys: Vec::new(),
             crack_keys: Vec::new(),
             open_cracks: Vec::new(),
@@ -218,6 +223,19 @@ impl PoreNetwork {
         &self.params
     }
 
+    /// Replaces the borehole's loading from now on: the loading's clock restarts at the
+    /// current time (`t = 0` of a ramp or a staged schedule is now). The borehole keeps the
+    /// fluid it holds, so a [`BoreholeLoading::Rate`] continues from the borehole's present
+    /// pressure once the network has started (its `initial_pressure_pa` sets the start of a
+    /// network that has not; a driver that pressurises first passes the pressure it reached).
+    /// Does nothing without a borehole.
+    pub fn set_loading(&mut self, state: &State, loading: BoreholeLoading) {
+        if let Some(b) = self.params.borehole.as_mut() {
+            b.loading = loading;
+            self.start_time_s = state.clock.time_s;
+        }
+    }
+
     /// The current topology.
     pub fn topology(&self) -> &Topology {
         &self.topo
@@ -261,6 +279,7 @@ impl PoreNetwork {
         self.topo = Topology::build(&state.particles.position, &self.cand_key);
         self.edge_contact.clone_from(&self.cand_contact);
         self.edge_bond.clone_from(&self.cand_bond);
+        self.edge_crack.clone_from(&self.cand_crack);
         self.classify_channels(state);
         self.prepare_static(state);
         self.geometry(state);
@@ -423,6 +442,7 @@ impl Stage for PoreNetwork {
         } else {
             std::mem::swap(&mut self.edge_contact, &mut self.cand_contact);
             std::mem::swap(&mut self.edge_bond, &mut self.cand_bond);
+            std::mem::swap(&mut self.edge_crack, &mut self.cand_crack);
             self.geometry(state);
         }
         let dt = state.clock.dt_s;

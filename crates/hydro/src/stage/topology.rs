@@ -44,6 +44,7 @@ impl PoreNetwork {
         self.cand_key.clear();
         self.cand_contact.clear();
         self.cand_bond.clear();
+        self.cand_crack.clear();
         let (ci, cj, ov) = (&c.i[..], &c.j[..], &c.overlap_m[..]);
         let bonds = &self.bond_keys[..];
         let cracks = &self.open_cracks[..];
@@ -77,12 +78,14 @@ impl PoreNetwork {
                 bond = bonds[ib].1;
                 ib += 1;
             }
-            if kk == key {
+            let broken = kk == key;
+            if broken {
                 ik += 1;
             }
             self.cand_key.push(key);
             self.cand_contact.push(contact);
             self.cand_bond.push(bond);
+            self.cand_crack.push(broken);
         }
     }
 
@@ -184,6 +187,8 @@ impl PoreNetwork {
         let c = &state.contacts;
         let b = &state.bonds;
         let w0 = f.initial_aperture_m;
+        // a broken bond's channel: at least the residual aperture (open even when w0 = 0)
+        let w_broken = w0.max(f.broken_aperture_m);
         let e = &self.edges;
         for k in 0..m {
             let (i, j) = (e.i[k] as usize, e.j[k] as usize);
@@ -209,6 +214,7 @@ impl PoreNetwork {
             let gap = dist - e.radius_sum[k];
             let kc = self.edge_contact[k];
             let kb = self.edge_bond[k];
+            let w = if self.edge_crack[k] { w_broken } else { w0 };
             let aperture = if kb != NONE || gap <= 0.0 {
                 // intact bond or touching: closing under the compressive normal force
                 let mut fnc = 0.0;
@@ -218,9 +224,9 @@ impl PoreNetwork {
                 if kb != NONE {
                     fnc += b.normal_force_n[kb as usize].max(0.0);
                 }
-                w0 * e.f0[k] / (e.f0[k] + fnc)
+                w * e.f0[k] / (e.f0[k] + fnc)
             } else {
-                w0 + gap
+                w + gap
             };
             self.conductance
                 .push(aperture * aperture * aperture * e.cond_coef[k]);
@@ -264,6 +270,7 @@ impl PoreNetwork {
         let old = std::mem::replace(&mut self.topo, Topology::build(pos, &self.cand_key));
         std::mem::swap(&mut self.edge_contact, &mut self.cand_contact);
         std::mem::swap(&mut self.edge_bond, &mut self.cand_bond);
+        std::mem::swap(&mut self.edge_crack, &mut self.cand_crack);
         self.classify_channels(state);
         self.prepare_static(state);
         self.geometry(state);

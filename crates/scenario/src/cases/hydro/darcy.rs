@@ -86,6 +86,12 @@ impl Case for DarcyPermeability {
                 "setup.fluid.initial_aperture_m: the darcy-permeability case replaces it by each of setup.apertures_m; remove it".into(),
             );
         }
+        if self.fluid.broken_aperture_m != FluidParams::default().broken_aperture_m {
+            c.unused(
+                "setup.fluid.broken_aperture_m",
+                "setup.fluid.broken_aperture_m: the darcy-permeability case breaks no bond (its skeleton is still); remove it".into(),
+            );
+        }
         c.list(
             "setup.apertures_m",
             &self.apertures_m,

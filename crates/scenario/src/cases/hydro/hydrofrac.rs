@@ -38,10 +38,14 @@ pub struct Hydrofrac {
     pub specimen: LabSpecimens,
     /// Borehole radius, m (> 2 R_max and < a quarter of the block).
     pub borehole_radius_m: f64,
-    /// Vertical confining stress sigma_max, Pa (> 0).
-    pub sigma_max_pa: f64,
-    /// Horizontal confining stress sigma_min, Pa (> 0, <= sigma_max).
-    pub sigma_min_pa: f64,
+    /// Confining stress along x (the left and right walls), Pa (> 0, compression positive).
+    pub sigma_x_pa: f64,
+    /// Confining stress along y (the bottom and top walls), Pa (> 0). The larger of the two is
+    /// sigma_max: the fracture should grow along its axis.
+    pub sigma_y_pa: f64,
+    /// How the block is brought to its start state before injection (equilibrium criteria, the
+    /// easing of the borehole to its start pressure).
+    pub start: StartProtocol,
     /// The fluid.
     #[serde(default)]
     pub fluid: hfdem_hydro::FluidParams,
@@ -81,6 +85,50 @@ pub struct Hydrofrac {
     /// (required; the sweeps judge other figures and refuse it).
     #[serde(default)]
     pub orientation_tolerance_deg: Option<f64>,
+}
+
+/// The start state of an injection: confinement to equilibrium, then the borehole eased to
+/// its start pressure and held to equilibrium again.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StartProtocol {
+    /// Confinement (and the hold after the easing) ends once the mean unbalanced force over
+    /// the mean contact and bond force is below this ratio (PFC's equilibrium criterion), in
+    /// (0, 1e-2].
+    pub unbalanced_force_ratio: f64,
+    /// ... and both wall stresses are within this relative tolerance of their targets, in
+    /// (0, 0.1].
+    pub wall_stress_tolerance: f64,
+    /// Largest number of steps of the confinement, and of the hold (>= 1000); not meeting the
+    /// criteria within it is an error that says what to change.
+    pub max_steps: u64,
+    /// The borehole pressure eases from the pore pressure to the loading's start pressure
+    /// (a rate's `initial_pressure_pa`, a ramp's `start_pa`; a staged schedule starts from the
+    /// pore pressure and is not eased) over this time, s (> 0).
+    pub ease_s: f64,
+    /// Cracks allowed before injection (confinement, easing and hold), >= 0; more fail the
+    /// case's start-state check.
+    #[serde(default)]
+    pub max_start_cracks: u64,
+}
+
+impl Hydrofrac {
+    /// The larger confining stress sigma_max, Pa.
+    pub fn sigma_max_pa(&self) -> f64 {
+        self.sigma_x_pa.max(self.sigma_y_pa)
+    }
+    /// The smaller confining stress sigma_min, Pa.
+    pub fn sigma_min_pa(&self) -> f64 {
+        self.sigma_x_pa.min(self.sigma_y_pa)
+    }
+    /// The direction of sigma_max (x or y; y when the two are equal).
+    pub fn sigma_max_direction(&self) -> hfdem_core::DVec2 {
+        if self.sigma_x_pa > self.sigma_y_pa {
+            hfdem_core::DVec2::X
+        } else {
+            hfdem_core::DVec2::Y
+        }
+    }
 }
 
 impl Case for Hydrofrac {
@@ -194,7 +242,7 @@ pub(crate) fn refused(
 /// Hubbert-Willis breakdown (the Kirsch initiation) `3 sigma_min - sigma_max + T`, Pa, with zero
 /// initial pore pressure.
 pub fn hubbert_willis(s: &Hydrofrac, t: f64) -> f64 {
-    3.0 * s.sigma_min_pa - s.sigma_max_pa + t
+    3.0 * s.sigma_min_pa() - s.sigma_max_pa() + t
 }
 
 /// Haimson-Fairhurst breakdown with zero initial pore pressure, Pa (NaN without
@@ -210,24 +258,33 @@ pub fn haimson_fairhurst(s: &Hydrofrac, t: f64) -> f64 {
 /// What the analysis of one injection found.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FractureFigures {
-    /// Peak borehole pressure, Pa (NaN when the injection made no crack).
+    /// Breakdown: the peak of a borehole pressure that rose, with a fracture grown from the
+    /// borehole wall, Pa (NaN when the pressure never rose above its start or no fracture grew
+    /// from the borehole).
     pub breakdown_pa: f64,
-    /// Borehole pressure at the first crack, Pa.
+    /// Whether the borehole pressure rose above its first sample (by more than 0.1 %).
+    pub pressure_rose: bool,
+    /// Borehole pressure at the first crack of the borehole fracture, Pa.
     pub initiation_pa: f64,
-    /// Angle between the crack cloud's axis and sigma_max, degrees (NaN: fewer than 3 cracks).
+    /// Angle between the borehole fracture's axis and sigma_max, degrees (NaN: fewer than 3
+    /// cracks).
     pub angle_to_sigma_max_deg: f64,
-    /// Tip-to-tip fracture length, m.
+    /// Tip-to-tip length of the borehole fracture, m.
     pub length_m: f64,
-    /// Tip-to-tip extent of the fluid-filled domains along the fracture, m.
+    /// Tip-to-tip extent of the wet domains along the fracture, m.
     pub wetted_length_m: f64,
     /// Tip speed, m/s.
     pub speed_m_s: f64,
     /// Arms of the crack pattern (2: one straight fracture).
     pub arms: usize,
-    /// Tensile and shear cracks of the injection.
+    /// Tensile cracks of the injection (all of them).
     pub tensile: u64,
-    /// Shear cracks.
+    /// Shear cracks of the injection (all of them).
     pub shear: u64,
+    /// Cracks of the borehole fracture.
+    pub fracture_cracks: u64,
+    /// Cracks of the injection away from the borehole fracture.
+    pub cracks_elsewhere: u64,
     /// Drop of the borehole pressure from its peak to the end, fraction of the peak.
     pub pressure_drop: f64,
     /// Pressure at the end over the pressure at breakdown minus 1 (rising: > 0).
@@ -238,16 +295,22 @@ pub struct FractureFigures {
 /// accumulated over the run (measured 2e-10 on the default case).
 pub const MASS_BALANCE_TOLERANCE: f64 = 1e-9;
 
-/// A domain counts as filled with the injected fluid when at least this fraction of its fluid
-/// came in through the borehole.
-pub const WET_FRACTION: f64 = 0.5;
-
 /// Measures the fracture an injection left.
 pub fn analyse(inj: &Injection) -> FractureFigures {
-    let cracks = inj.injection_cracks();
+    let all = inj.injection_cracks();
+    let member = inj.fracture_membership();
+    let cracks: Vec<hfdem_core::Crack> = all
+        .iter()
+        .zip(&member)
+        .filter(|(_, &m)| m)
+        .map(|(c, _)| *c)
+        .collect();
     let centre = inj.centre;
-    let (axis, mean, angle) =
-        crack_axis(cracks).unwrap_or((hfdem_core::DVec2::Y, centre, f64::NAN));
+    let dir = inj.sigma_max_direction;
+    let (axis, mean, angle) = match crack_axis(&cracks) {
+        Some((axis, mean, _)) => (axis, mean, axis.dot(dir).abs().min(1.0).acos().to_degrees()),
+        None => (dir, centre, f64::NAN),
+    };
     let band = 4.0 * inj.r_max_m;
     let length = extent_along(
         cracks.iter().map(|c| c.location_m),
@@ -256,46 +319,55 @@ pub fn analyse(inj: &Injection) -> FractureFigures {
         f64::INFINITY,
     );
     let wetted = extent_along(
-        inj.domains
-            .iter()
-            .filter(|d| !d.borehole && d.injected_fraction >= WET_FRACTION)
-            .map(|d| d.polygon.iter().copied().sum::<hfdem_core::DVec2>() / d.polygon.len() as f64),
+        super::wet_domain_centroids(&inj.domains, inj.wet_pressure_pa),
         mean,
         axis,
         band,
     );
-    let tensile = cracks
+    let tensile = all.iter().filter(|c| c.kind == CrackKind::Tensile).count() as u64;
+    let finite: Vec<&super::Sample> = inj
+        .samples
         .iter()
-        .filter(|c| c.kind == CrackKind::Tensile)
-        .count() as u64;
-    let last = inj.samples.last().map_or(f64::NAN, |s| s.pressure_pa);
-    let last = if last.is_finite() { last } else { 0.0 };
+        .filter(|p| p.pressure_pa.is_finite())
+        .collect();
+    let first = finite.first().map_or(f64::NAN, |p| p.pressure_pa);
+    let peak = finite
+        .iter()
+        .map(|p| p.pressure_pa)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let rose = peak > first * (1.0 + 1e-3);
+    let initiation = inj
+        .samples
+        .iter()
+        .find(|p| p.fracture > 0)
+        .map_or(f64::NAN, |p| p.pressure_pa);
+    let last = finite.last().map_or(0.0, |p| p.pressure_pa);
     FractureFigures {
-        // no crack, no breakdown (the peak is then the start of a borehole that leaks off)
-        breakdown_pa: if cracks.is_empty() {
-            f64::NAN
+        // a pressure that never rose, or no fracture from the borehole: no breakdown
+        breakdown_pa: if rose && !cracks.is_empty() {
+            peak
         } else {
-            inj.peak.0
+            f64::NAN
         },
-        initiation_pa: inj.initiation.0,
+        pressure_rose: rose,
+        initiation_pa: initiation,
         angle_to_sigma_max_deg: angle,
         length_m: length,
         wetted_length_m: wetted,
-        speed_m_s: tip_speed(cracks, centre),
-        arms: arms(cracks, centre, borehole_radius(inj) + 1.5 * inj.r_max_m, 3),
+        speed_m_s: tip_speed(&cracks, centre),
+        arms: arms(
+            &cracks,
+            centre,
+            inj.borehole_radius_m + 1.5 * inj.r_max_m,
+            3,
+        ),
         tensile,
-        shear: cracks.len() as u64 - tensile,
-        pressure_drop: (inj.peak.0 - last) / inj.peak.0,
-        final_over_peak: last / inj.peak.0 - 1.0,
+        shear: all.len() as u64 - tensile,
+        fracture_cracks: cracks.len() as u64,
+        cracks_elsewhere: (all.len() - cracks.len()) as u64,
+        pressure_drop: (peak - last) / peak,
+        final_over_peak: last / peak - 1.0,
     }
-}
-
-/// The borehole radius as the nearest particle surface to the centre, m.
-fn borehole_radius(inj: &Injection) -> f64 {
-    let p = &inj.state.particles;
-    (0..p.len())
-        .map(|i| (p.position[i] - inj.centre).length() - p.radius[i])
-        .fold(f64::INFINITY, f64::min)
 }
 
 /// Runs the case.
@@ -343,17 +415,35 @@ pub fn run(
         hf / 1e6,
     ));
     m.push(Metric::info(
-        "initiation pressure (first crack)",
+        "borehole pressure rose above its start (1: yes)",
+        "-",
+        f.pressure_rose as u8 as f64,
+    ));
+    m.push(Metric::info(
+        "initiation pressure (first crack of the borehole fracture)",
         "MPa",
         f.initiation_pa / 1e6,
     ));
-    m.push(Metric::checked(
-        "angle between the crack cloud's axis and sigma_max",
-        "deg",
-        f.angle_to_sigma_max_deg,
-        0.0,
-        s.orientation_tolerance_deg.unwrap_or(f64::NAN),
-    ));
+    let dir = if s.sigma_x_pa > s.sigma_y_pa {
+        "x"
+    } else {
+        "y"
+    };
+    if s.sigma_x_pa == s.sigma_y_pa {
+        m.push(Metric::info(
+            "angle between the borehole fracture's axis and y (isotropic confinement: not judged)",
+            "deg",
+            f.angle_to_sigma_max_deg,
+        ));
+    } else {
+        m.push(Metric::checked(
+            format!("angle between the borehole fracture's axis and sigma_max (along {dir})"),
+            "deg",
+            f.angle_to_sigma_max_deg,
+            0.0,
+            s.orientation_tolerance_deg.unwrap_or(f64::NAN),
+        ));
+    }
     m.push(Metric::info(
         "fracture length (tip to tip)",
         "mm",
@@ -380,8 +470,26 @@ pub fn run(
         "-",
         f.arms as f64,
     ));
-    m.push(Metric::info("tensile cracks", "-", f.tensile as f64));
-    m.push(Metric::info("shear cracks", "-", f.shear as f64));
+    m.push(Metric::info(
+        "cracks of the borehole fracture",
+        "-",
+        f.fracture_cracks as f64,
+    ));
+    m.push(Metric::info(
+        "cracks away from the borehole fracture (not part of it)",
+        "-",
+        f.cracks_elsewhere as f64,
+    ));
+    m.push(Metric::info(
+        "tensile cracks (all, injection)",
+        "-",
+        f.tensile as f64,
+    ));
+    m.push(Metric::info(
+        "shear cracks (all, injection)",
+        "-",
+        f.shear as f64,
+    ));
     m.push(Metric::info(
         "post-peak pressure drop (fraction of peak)",
         "-",
@@ -421,11 +529,7 @@ pub fn run(
         "-",
         inj.readout.domains as f64,
     ));
-    m.push(Metric::info(
-        "confinement steps",
-        "-",
-        inj.confine_steps as f64,
-    ));
+    start_metrics(m, &inj, &s.start);
     // LAMMPS-style breakdown of the injection's wall time by stage
     let total: f64 = inj.stage_timings.iter().map(|t| t.1).sum();
     m.push(Metric::info(
@@ -502,14 +606,52 @@ pub fn run(
         )
         .subsampled(MAX_SERIES_POINTS),
     );
-    let mut table =
-        String::from("time_s,borehole_pressure_pa,tensile_cracks,shear_cracks,injected_m3\n");
+    out.series.push(Series::new(
+        "wetted-length",
+        format!(
+            "borehole fracture length and wetted length (domains at P >= sigma_min = {} MPa)",
+            inj.wet_pressure_pa / 1e6
+        ),
+        ("time since injection", "s"),
+        ("wetted length", "mm"),
+        inj.growth
+            .iter()
+            .map(|g| (g.time_s, g.wetted_length_m * 1e3))
+            .collect(),
+    ));
+    out.series.push(Series::new(
+        "fracture-length",
+        "borehole fracture length (tip to tip)",
+        ("time since injection", "s"),
+        ("fracture length", "mm"),
+        inj.growth
+            .iter()
+            .map(|g| (g.time_s, g.length_m * 1e3))
+            .collect(),
+    ));
+    let mut table = String::from(
+        "time_s,borehole_pressure_pa,tensile_cracks,shear_cracks,fracture_cracks,injected_m3\n",
+    );
     for p in &inj.samples {
         table += &format!(
-            "{:e},{:e},{},{},{:e}\n",
-            p.time_s, p.pressure_pa, p.tensile, p.shear, p.injected_m3
+            "{:e},{:e},{},{},{},{:e}\n",
+            p.time_s, p.pressure_pa, p.tensile, p.shear, p.fracture, p.injected_m3
         );
     }
+    let mut growth = String::from("time_s,fracture_length_m,wetted_length_m,dry_tip_m\n");
+    for g in &inj.growth {
+        growth += &format!(
+            "{:e},{:e},{:e},{:e}\n",
+            g.time_s,
+            g.length_m,
+            g.wetted_length_m,
+            0.5 * (g.length_m - g.wetted_length_m).max(0.0)
+        );
+    }
+    out.files.push(OutputFile {
+        name: "growth.csv".into(),
+        text: growth,
+    });
     out.files.push(OutputFile {
         name: "borehole.csv".into(),
         text: table,
@@ -523,11 +665,10 @@ pub fn run(
     out.maps.push(crack_map(
         "crack-map",
         format!(
-            "cracks (tensile blue, shear red), domains >= {:.0} % injected fluid (cyan)",
-            100.0 * WET_FRACTION
+            "cracks (tensile blue, shear red), wet domains P >= sigma_min = {} MPa (cyan)",
+            inj.wet_pressure_pa / 1e6
         ),
         &inj,
-        WET_FRACTION,
     ));
     out.maps.push(stress_map(
         "stress-directions",
@@ -535,6 +676,59 @@ pub fn run(
         &inj.state,
     ));
     Ok(out)
+}
+
+/// The start state's figures: both equilibrium criteria at the end of the confinement and of
+/// the hold at the start pressure, and the cracks made before injection (judged against
+/// `max_start_cracks`).
+pub(crate) fn start_metrics(m: &mut Vec<Metric>, inj: &Injection, st: &StartProtocol) {
+    let r = &inj.start;
+    m.push(Metric::info(
+        "confinement steps",
+        "-",
+        r.confine_steps as f64,
+    ));
+    m.push(Metric::in_range(
+        "unbalanced force ratio at the end of the confinement",
+        "-",
+        r.confine_ratio,
+        (0.0, st.unbalanced_force_ratio),
+    ));
+    m.push(Metric::in_range(
+        "wall stress error at the end of the confinement",
+        "-",
+        r.confine_stress_error,
+        (0.0, st.wall_stress_tolerance),
+    ));
+    m.push(Metric::info(
+        "start pressure of the borehole (eased from the pore pressure)",
+        "MPa",
+        r.start_pressure_pa / 1e6,
+    ));
+    m.push(Metric::info(
+        "steps of the easing and the hold",
+        "-",
+        r.ease_steps as f64,
+    ));
+    if r.ease_steps > 0 {
+        m.push(Metric::in_range(
+            "unbalanced force ratio at the end of the hold",
+            "-",
+            r.hold_ratio,
+            (0.0, st.unbalanced_force_ratio),
+        ));
+    }
+    let made = (r.confine_cracks + r.ease_cracks) as f64;
+    let mut cracks = Metric::info(
+        format!(
+            "cracks made before injection (confinement + easing; at most {})",
+            st.max_start_cracks
+        ),
+        "-",
+        made,
+    );
+    cracks.pass = Some(made <= st.max_start_cracks as f64);
+    m.push(cracks);
 }
 
 /// The checks of a `Hydrofrac` set-up at `path`.
@@ -560,12 +754,43 @@ pub(crate) fn hydrofrac_checks(c: &mut Check, path: &str, s: &Hydrofrac) {
             0.25 * side
         ),
     );
-    c.positive(&format!("{path}.sigma_max_pa"), s.sigma_max_pa, " Pa");
     c.range(
-        &format!("{path}.sigma_min_pa"),
-        s.sigma_min_pa,
-        s.sigma_min_pa > 0.0 && s.sigma_min_pa <= s.sigma_max_pa,
-        "(0, sigma_max_pa] Pa",
+        &format!("{path}.sigma_x_pa"),
+        s.sigma_x_pa,
+        s.sigma_x_pa > 0.0 && s.sigma_x_pa <= 1e9,
+        "(0, 1e9] Pa (compression positive)",
+    );
+    c.range(
+        &format!("{path}.sigma_y_pa"),
+        s.sigma_y_pa,
+        s.sigma_y_pa > 0.0 && s.sigma_y_pa <= 1e9,
+        "(0, 1e9] Pa (compression positive)",
+    );
+    let st = &s.start;
+    let at = format!("{path}.start");
+    c.range(
+        &format!("{at}.unbalanced_force_ratio"),
+        st.unbalanced_force_ratio,
+        st.unbalanced_force_ratio > 0.0 && st.unbalanced_force_ratio <= 1e-2,
+        "(0, 1e-2]",
+    );
+    c.range(
+        &format!("{at}.wall_stress_tolerance"),
+        st.wall_stress_tolerance,
+        st.wall_stress_tolerance > 0.0 && st.wall_stress_tolerance <= 0.1,
+        "(0, 0.1]",
+    );
+    c.range(
+        &format!("{at}.max_steps"),
+        st.max_steps as f64,
+        (1000..=100_000_000).contains(&st.max_steps),
+        "1000 ..= 1e8",
+    );
+    c.range(
+        &format!("{at}.ease_s"),
+        st.ease_s,
+        st.ease_s > 0.0 && st.ease_s <= 1e3,
+        "(0, 1e3] s",
     );
     update_checks(c, &format!("{path}.update"), s.update);
     if let Some(loading) = &s.injection {

@@ -24,7 +24,9 @@ pub use hfdem_lab::{
     arms, crack_axis, extent_along, most_compressive, particle_stresses, tip_speed,
 };
 use hfdem_lab::{bonded_stages, servo_speed_cap, specimen};
-use hfdem_specimen::{load_or_generate, read_frame, AxisControl, FrameWalls, LoadFrame};
+use hfdem_specimen::{
+    load_or_generate, read_frame, unbalanced_force_ratio, AxisControl, FrameWalls, LoadFrame,
+};
 use hydrofrac::Hydrofrac;
 use serde::{Deserialize, Serialize};
 
@@ -126,6 +128,8 @@ pub struct Sample {
     pub tensile: u64,
     /// Shear cracks since injection started.
     pub shear: u64,
+    /// Cracks of the injection that belong to the fracture grown from the borehole wall.
+    pub fracture: u64,
     /// Fluid injected, m^3 (t = 1 m).
     pub injected_m3: f64,
 }
@@ -137,24 +141,58 @@ impl Sample {
     }
 }
 
+/// How the start state was reached (reported by every hydraulic-fracturing case).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct StartReport {
+    /// Steps of the confinement.
+    pub confine_steps: u64,
+    /// Unbalanced force ratio at the end of the confinement.
+    pub confine_ratio: f64,
+    /// Largest relative wall stress error at the end of the confinement.
+    pub confine_stress_error: f64,
+    /// Cracks made by the confinement.
+    pub confine_cracks: usize,
+    /// Borehole pressure the easing brought the borehole to, Pa.
+    pub start_pressure_pa: f64,
+    /// Steps of the easing and the hold after it (0: no easing).
+    pub ease_steps: u64,
+    /// Unbalanced force ratio at the end of the hold.
+    pub hold_ratio: f64,
+    /// Largest relative wall stress error at the end of the hold.
+    pub hold_stress_error: f64,
+    /// Cracks made by the easing and the hold.
+    pub ease_cracks: usize,
+}
+
+/// One point of the fracture's evolution.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Growth {
+    /// Time since injection started, s.
+    pub time_s: f64,
+    /// Tip-to-tip length of the borehole fracture, m.
+    pub length_m: f64,
+    /// Tip-to-tip extent of its wet domains, m.
+    pub wetted_length_m: f64,
+}
+
 /// What one injection run left.
 pub struct Injection {
     /// Borehole samples.
     pub samples: Vec<Sample>,
-    /// Peak borehole pressure (breakdown), Pa, and its time, s.
-    pub peak: (f64, f64),
-    /// Borehole pressure at the first crack of the injection, Pa, and its time (NaN: none).
-    pub initiation: (f64, f64),
     /// Why the run stopped.
     pub stop_reason: String,
     /// The final state.
     pub state: State,
-    /// Cracks formed before injection (during confinement).
+    /// Cracks formed before injection (confinement, easing, hold).
     pub cracks_before: usize,
+    /// How the start state was reached.
+    pub start: StartReport,
     /// Borehole centre, m.
     pub centre: DVec2,
     /// Half the block side (the smaller), m.
     pub half_size_m: f64,
+    /// The borehole radius as the nearest particle surface to the centre at the start, m.
+    pub borehole_radius_m: f64,
     /// The network at the end.
     pub domains: Vec<DomainView>,
     /// The fluid readout at the end.
@@ -167,12 +205,28 @@ pub struct Injection {
     pub stage_timings: Vec<(String, f64)>,
     /// Steps of the injection.
     pub injection_steps: u64,
+    /// Direction of sigma_max (x or y).
+    pub sigma_max_direction: DVec2,
+    /// A domain whose pressure is at least this is wet (the closure stress sigma_min), Pa.
+    pub wet_pressure_pa: f64,
+    /// Length and wetted length of the borehole fracture through the injection.
+    pub growth: Vec<Growth>,
 }
 
 impl Injection {
     /// Cracks formed during injection.
     pub fn injection_cracks(&self) -> &[Crack] {
         &self.state.cracks.all()[self.cracks_before..]
+    }
+
+    /// Which of the injection's cracks belong to the fracture grown from the borehole wall.
+    pub fn fracture_membership(&self) -> Vec<bool> {
+        borehole_fracture(
+            self.injection_cracks(),
+            self.centre,
+            self.borehole_radius_m,
+            self.r_max_m,
+        )
     }
 }
 
@@ -204,10 +258,110 @@ pub fn tensile_strength(
     }
 }
 
-/// Confines the bonded block with a borehole at its centre (`sigma_min` on x, `sigma_max` on
-/// y by servo walls), then injects fluid into the borehole until the fracture stops the run.
-/// `stop_after_cracks`: also stop once the injection has made that many cracks (the
-/// loading-rate sweep only needs the initiation).
+/// The cracks of a fracture grown from the borehole wall: those within two disk layers of the
+/// wall (at most `r_wall + 4 r_max` from the centre, a crack's location being the contact point
+/// of its bond: the hoop stress peaks at the wall but the first bond to fail can be one layer
+/// in), and every crack linked to them through a chain of cracks at
+/// most `3 r_max` apart (neighbouring bonds on a crack path are about one disk diameter apart).
+/// Cracks elsewhere (at a corner of the block, in the confinement's damage) are not part of it.
+pub fn borehole_fracture(cracks: &[Crack], centre: DVec2, r_wall: f64, r_max: f64) -> Vec<bool> {
+    let n = cracks.len();
+    let mut member = vec![false; n];
+    if n == 0 {
+        return member;
+    }
+    let link = 3.0 * r_max;
+    // cells of side `link`: a linked pair lies in the same or a neighbouring cell
+    let cell = |p: DVec2| ((p.x / link).floor() as i64, (p.y / link).floor() as i64);
+    let mut grid: std::collections::HashMap<(i64, i64), Vec<u32>> =
+        std::collections::HashMap::new();
+    for (k, c) in cracks.iter().enumerate() {
+        grid.entry(cell(c.location_m)).or_default().push(k as u32);
+    }
+    let mut stack: Vec<u32> = Vec::new();
+    for (k, c) in cracks.iter().enumerate() {
+        if (c.location_m - centre).length() <= r_wall + 4.0 * r_max {
+            member[k] = true;
+            stack.push(k as u32);
+        }
+    }
+    while let Some(k) = stack.pop() {
+        let p = cracks[k as usize].location_m;
+        let (cx, cy) = cell(p);
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                let Some(list) = grid.get(&(cx + dx, cy + dy)) else {
+                    continue;
+                };
+                for &m in list {
+                    if !member[m as usize] && (cracks[m as usize].location_m - p).length() <= link {
+                        member[m as usize] = true;
+                        stack.push(m);
+                    }
+                }
+            }
+        }
+    }
+    member
+}
+
+/// The largest relative error of the wall stresses against `target`.
+fn stress_error(state: &State, walls: &FrameWalls, size: DVec2, target: DVec2) -> f64 {
+    let r = read_frame(state, walls, size).stress_pa;
+    (r.x / target.x - 1.0)
+        .abs()
+        .max((r.y / target.y - 1.0).abs())
+}
+
+/// Runs blocks of 50 steps until the unbalanced force ratio is below `ratio` and the wall
+/// stresses are within `tol` of `target` at two block ends in a row (at most `max_steps`);
+/// returns the steps run, the last ratio and the last stress error, or `None` when the criteria
+/// were not met.
+#[allow(clippy::too_many_arguments)]
+fn equilibrate(
+    pipe: &mut Pipeline,
+    state: &mut State,
+    walls: &FrameWalls,
+    size: DVec2,
+    target: DVec2,
+    ratio: f64,
+    tol: f64,
+    max_steps: u64,
+) -> Result<(u64, f64, f64, bool), ScenarioError> {
+    let first = state.clock.step;
+    let mut met = 0;
+    let (mut r, mut e) = (f64::NAN, f64::NAN);
+    while state.clock.step - first < max_steps {
+        run_block(pipe, state, 50)?;
+        r = unbalanced_force_ratio(state);
+        e = stress_error(state, walls, size, target);
+        met = if r < ratio && e < tol { met + 1 } else { 0 };
+        if met >= 2 {
+            return Ok((state.clock.step - first, r, e, true));
+        }
+    }
+    Ok((state.clock.step - first, r, e, false))
+}
+
+/// The pressure a loading starts from, Pa (a staged schedule: the pore pressure `p0`).
+pub fn start_pressure(loading: &BoreholeLoading, p0: f64) -> f64 {
+    match loading {
+        BoreholeLoading::Rate {
+            initial_pressure_pa,
+            ..
+        } => *initial_pressure_pa,
+        BoreholeLoading::Ramp { start_pa, .. } => *start_pa,
+        BoreholeLoading::Ease { from_pa, .. } => *from_pa,
+        BoreholeLoading::Staged { .. } => p0,
+    }
+}
+
+/// Confines the bonded block with a borehole at its centre (`sigma_x`, `sigma_y` by servo
+/// walls) until it is in equilibrium, eases the borehole from the pore pressure to the
+/// loading's start pressure and holds it there until the block is in equilibrium again, then
+/// injects fluid into the borehole until the fracture stops the run. `stop_after_cracks`: also
+/// stop once the borehole fracture has that many cracks (the loading-rate sweep only needs the
+/// initiation).
 pub fn inject(
     sc: &Scenario,
     s: &Hydrofrac,
@@ -233,15 +387,33 @@ pub fn inject(
     let mut sp = specimen(rock, &g, &path, Some(&keep)).map_err(lab_error)?;
     let state = &mut sp.state;
     let r_max = state.particles.max_radius();
+    let r_wall = {
+        let p = &state.particles;
+        (0..p.len())
+            .map(|i| (p.position[i] - centre).length() - p.radius[i])
+            .fold(f64::INFINITY, f64::min)
+    };
     let walls = FrameWalls::add_box(state, lo, lo + size, 0.25 * size.max_element(), 1);
     let mut stages = bonded_stages(rock, state);
     let frame = stages.add(LoadFrame::new(walls, size));
+    let p0 = s.fluid.initial_pressure_pa;
+    let p_start = start_pressure(&loading, p0);
+    let eased = p_start != p0;
+    let st = &s.start;
     let mut hp = HydroParams::new(s.fluid.clone());
     hp.update = s.update;
     hp.boundaries = Boundaries::sealed();
     hp.borehole = Some(Borehole {
         centre_m: centre,
-        loading,
+        loading: if eased {
+            BoreholeLoading::Ease {
+                from_pa: p0,
+                to_pa: p_start,
+                duration_s: st.ease_s,
+            }
+        } else {
+            loading.clone()
+        },
     });
     let hydro = stages.add(PoreNetwork::new(hp));
     let mut pipe = build(sc, state, stages, ctx)?;
@@ -249,7 +421,7 @@ pub fn inject(
     pipe.set_enabled(hydro, false);
     let dt = state.clock.dt_s;
     let max_speed = servo_speed_cap(state.particles.min_radius(), dt);
-    let target = DVec2::new(s.sigma_min_pa, s.sigma_max_pa);
+    let target = DVec2::new(s.sigma_x_pa, s.sigma_y_pa);
     for axis in 0..2 {
         pipe.get_mut(frame).set(
             axis,
@@ -259,42 +431,116 @@ pub fn inject(
             },
         );
     }
-    let mut settled = 0;
-    for _ in 0..600 {
-        run_block(&mut pipe, state, 50)?;
-        let r = read_frame(state, &walls, size).stress_pa;
-        let ok = (r.x / target.x - 1.0).abs() < 0.02 && (r.y / target.y - 1.0).abs() < 0.02;
-        settled = if ok { settled + 1 } else { 0 };
-        if settled >= 3 {
-            break;
-        }
-    }
-    if settled < 3 {
-        let r = read_frame(state, &walls, size).stress_pa;
-        return Err(ScenarioError::Unstable(format!(
-            "hydrofrac: the servo walls did not reach sigma_min = {:.3} MPa, sigma_max = {:.3} MPa in 30000 steps (at {:.3}, {:.3} MPa); lower the confinement or check the rock",
+    let not_met = |what: &str, steps: u64, ratio: f64, err: f64| {
+        ScenarioError::Unstable(format!(
+            "hydrofrac: {what} did not reach equilibrium in {steps} steps (unbalanced force ratio {ratio:.2e}, needed < {:.1e}; wall stress error {:.2} %, needed < {:.2} %) at sigma_x = {:.3} MPa, sigma_y = {:.3} MPa; raise setup.start.max_steps or setup.start.unbalanced_force_ratio, or lower the confinement",
+            st.unbalanced_force_ratio,
+            100.0 * err,
+            100.0 * st.wall_stress_tolerance,
             target.x / 1e6,
-            target.y / 1e6,
-            r.x / 1e6,
-            r.y / 1e6
-        )));
+            target.y / 1e6
+        ))
+    };
+    let (confine_steps, confine_ratio, confine_err, ok) = equilibrate(
+        &mut pipe,
+        state,
+        &walls,
+        size,
+        target,
+        st.unbalanced_force_ratio,
+        st.wall_stress_tolerance,
+        st.max_steps,
+    )?;
+    if !ok {
+        return Err(not_met(
+            "the confinement",
+            confine_steps,
+            confine_ratio,
+            confine_err,
+        ));
     }
-    let confine_steps = state.clock.step;
+    let mut start = StartReport {
+        confine_steps,
+        confine_ratio,
+        confine_stress_error: confine_err,
+        confine_cracks: state.cracks.len(),
+        start_pressure_pa: p_start,
+        hold_ratio: confine_ratio,
+        hold_stress_error: confine_err,
+        ..Default::default()
+    };
+    pipe.set_enabled(hydro, true);
+    if eased {
+        // ease the borehole to its start pressure, then hold it until equilibrium
+        let first = state.clock.step;
+        let t_ease = state.clock.time_s;
+        while state.clock.time_s - t_ease < st.ease_s {
+            run_block(&mut pipe, state, 50)?;
+        }
+        let (steps, r, e, ok) = equilibrate(
+            &mut pipe,
+            state,
+            &walls,
+            size,
+            target,
+            st.unbalanced_force_ratio,
+            st.wall_stress_tolerance,
+            st.max_steps,
+        )?;
+        if !ok {
+            return Err(not_met("the hold at the start pressure", steps, r, e));
+        }
+        start.ease_steps = state.clock.step - first;
+        start.hold_ratio = r;
+        start.hold_stress_error = e;
+        start.ease_cracks = state.cracks.len() - start.confine_cracks;
+        pipe.get_mut(hydro).set_loading(state, loading.clone());
+    }
+    let injection_start = state.clock.step;
     let cracks_before = state.cracks.len();
     // injection: the servo keeps the confinement
-    pipe.set_enabled(hydro, true);
     pipe.reset_timings();
     let t0 = state.clock.time_s;
     let half = 0.5 * size.min_element();
+    let wet_pressure = s.sigma_min_pa();
     let mut samples = Vec::new();
-    let mut peak = (f64::NEG_INFINITY, 0.0);
-    let mut initiation = (f64::NAN, f64::NAN);
+    let mut growth = Vec::new();
+    let mut peak = f64::NEG_INFINITY;
+    let mut member: Vec<bool> = Vec::new();
+    let mut fracture_count = 0usize;
+    let mut tip = 0.0f64;
+    let mut snapshot_due = false;
     let stop_reason;
+    let mut k_sample = 0u64;
     loop {
         run_block(&mut pipe, state, s.sample_every_steps)?;
-        let r = pipe.get(hydro).readout();
         let t = state.clock.time_s - t0;
+        if snapshot_due {
+            snapshot_due = false;
+            if let Some(domains) = pipe.get_mut(hydro).take_snapshot() {
+                let cracks = &state.cracks.all()[cracks_before..];
+                growth.push(fracture_growth(
+                    cracks,
+                    &member,
+                    &domains,
+                    wet_pressure,
+                    r_max,
+                    t,
+                ));
+            }
+        }
+        let r = pipe.get(hydro).readout().clone();
         let new = &state.cracks.all()[cracks_before..];
+        if new.len() != member.len() {
+            member = borehole_fracture(new, centre, r_wall, r_max);
+            fracture_count = member.iter().filter(|&&m| m).count();
+            tip = new
+                .iter()
+                .zip(&member)
+                .filter(|(_, &m)| m)
+                .map(|(c, _)| (c.location_m - centre).length())
+                .fold(0.0, f64::max);
+        }
         let tensile = new.iter().filter(|c| c.kind == CrackKind::Tensile).count() as u64;
         let p = r.borehole_pressure_pa.unwrap_or(f64::NAN);
         samples.push(Sample {
@@ -302,24 +548,23 @@ pub fn inject(
             pressure_pa: p,
             tensile,
             shear: new.len() as u64 - tensile,
+            fracture: fracture_count as u64,
             injected_m3: r.injected_m3,
         });
-        if initiation.0.is_nan() && !new.is_empty() {
-            initiation = (p, t);
+        if p > peak {
+            peak = p;
         }
-        if p > peak.0 {
-            peak = (p, t);
+        k_sample += 1;
+        if k_sample.is_multiple_of(GROWTH_EVERY_SAMPLES) && fracture_count > 0 {
+            pipe.get_mut(hydro).request_snapshot();
+            snapshot_due = true;
         }
         ctx.progress((t / max_time_s).min(1.0));
-        let tip = new
-            .iter()
-            .map(|c| (c.location_m - centre).length())
-            .fold(0.0, f64::max);
         if r.borehole_pressure_pa.is_none() {
             stop_reason = "the fracture opened the borehole to the specimen's edge".to_string();
             break;
         }
-        if !new.is_empty() && p < (1.0 - s.stop_pressure_drop) * peak.0 {
+        if fracture_count > 0 && p < (1.0 - s.stop_pressure_drop) * peak {
             stop_reason = format!(
                 "the borehole pressure fell by {:.0} % of its peak",
                 100.0 * s.stop_pressure_drop
@@ -333,8 +578,8 @@ pub fn inject(
             );
             break;
         }
-        if stop_after_cracks.is_some_and(|n| new.len() >= n) {
-            stop_reason = format!("{} cracks formed", new.len());
+        if stop_after_cracks.is_some_and(|n| fracture_count >= n) {
+            stop_reason = format!("the borehole fracture has {fracture_count} cracks");
             break;
         }
         if t >= max_time_s {
@@ -343,27 +588,93 @@ pub fn inject(
         }
     }
     let stage_timings = pipe.stage_timings();
-    let injection_steps = state.clock.step - confine_steps;
+    let injection_steps = state.clock.step - injection_start;
     pipe.get_mut(hydro).request_snapshot();
     run_block(&mut pipe, state, 1)?;
     let domains = pipe.get_mut(hydro).take_snapshot().unwrap_or_default();
     let readout = pipe.get(hydro).readout().clone();
+    {
+        let cracks = &state.cracks.all()[cracks_before..];
+        let member = borehole_fracture(cracks, centre, r_wall, r_max);
+        growth.push(fracture_growth(
+            cracks,
+            &member,
+            &domains,
+            wet_pressure,
+            r_max,
+            state.clock.time_s - t0,
+        ));
+    }
     Ok(Injection {
         samples,
-        peak,
-        initiation,
         stop_reason,
         state: std::mem::take(&mut sp.state),
         cracks_before,
+        start,
         centre,
         half_size_m: half,
+        borehole_radius_m: r_wall,
         domains,
         readout,
         confine_steps,
         r_max_m: r_max,
         stage_timings,
         injection_steps,
+        sigma_max_direction: s.sigma_max_direction(),
+        wet_pressure_pa: wet_pressure,
+        growth,
     })
+}
+
+/// The fracture's length and wetted length are measured every this many samples.
+const GROWTH_EVERY_SAMPLES: u64 = 10;
+
+/// The borehole fracture's tip-to-tip length along its axis, and the extent of its wet domains
+/// (pressure at least `wet_pressure`, within `4 r_max` of the axis), at time `t`.
+fn fracture_growth(
+    cracks: &[Crack],
+    member: &[bool],
+    domains: &[DomainView],
+    wet_pressure: f64,
+    r_max: f64,
+    t: f64,
+) -> Growth {
+    let frac: Vec<Crack> = cracks
+        .iter()
+        .zip(member)
+        .filter(|(_, &m)| m)
+        .map(|(c, _)| *c)
+        .collect();
+    let Some((axis, mean, _)) = crack_axis(&frac) else {
+        return Growth {
+            time_s: t,
+            ..Default::default()
+        };
+    };
+    let length = extent_along(frac.iter().map(|c| c.location_m), mean, axis, f64::INFINITY);
+    let wetted = extent_along(
+        wet_domain_centroids(domains, wet_pressure),
+        mean,
+        axis,
+        4.0 * r_max,
+    );
+    Growth {
+        time_s: t,
+        length_m: length,
+        wetted_length_m: wetted,
+    }
+}
+
+/// Centroids (vertex means) of the wet domains: not the borehole, pressure at least
+/// `wet_pressure`.
+pub fn wet_domain_centroids(
+    domains: &[DomainView],
+    wet_pressure: f64,
+) -> impl Iterator<Item = DVec2> + '_ {
+    domains
+        .iter()
+        .filter(move |d| !d.borehole && d.pressure_pa >= wet_pressure)
+        .map(|d| d.polygon.iter().copied().sum::<DVec2>() / d.polygon.len() as f64)
 }
 
 fn run_block(pipe: &mut Pipeline, state: &mut State, n: u64) -> Result<(), ScenarioError> {
@@ -382,13 +693,13 @@ fn disks(state: &State) -> Vec<((f64, f64, f64), Colour)> {
         .collect()
 }
 
-/// The crack map: tensile cracks blue, shear red, domains holding at least `wet_fraction`
-/// injected fluid cyan, disks grey.
-pub fn crack_map(name: &str, title: String, inj: &Injection, wet_fraction: f64) -> MapFigure {
+/// The crack map: tensile cracks blue, shear red, the borehole and the wet domains (pressure
+/// at least the closure stress sigma_min, `Injection::wet_pressure_pa`) cyan, disks grey.
+pub fn crack_map(name: &str, title: String, inj: &Injection) -> MapFigure {
     let polygons = inj
         .domains
         .iter()
-        .filter(|d| d.borehole || d.injected_fraction >= wet_fraction)
+        .filter(|d| d.borehole || d.pressure_pa >= inj.wet_pressure_pa)
         .map(|d| (d.polygon.iter().map(|p| (p.x, p.y)).collect(), CYAN))
         .collect();
     let segments = inj
@@ -420,7 +731,7 @@ pub fn crack_map(name: &str, title: String, inj: &Injection, wet_fraction: f64) 
         legend: vec![
             ("tensile crack".into(), BLUE),
             ("shear crack".into(), RED),
-            ("fluid-filled domain".into(), CYAN),
+            ("wet domain (P >= sigma_min) or borehole".into(), CYAN),
         ],
     }
 }

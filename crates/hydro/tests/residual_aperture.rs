@@ -1,0 +1,126 @@
+//! A broken bond opens a channel even in impermeable rock (`w0 = 0`): the residual aperture
+//! `broken_aperture_m` of `FluidParams` (the study's channels are "closed until the parallel
+//! bond breaks"). Two triangular domains of a touching hexagonal packing share one edge; with
+//! `w0 = 0` no intact channel conducts, so fluid pressurised in one domain reaches the other
+//! only through that edge once its pair is broken.
+
+use hfdem_bonds::specimen::HexBlock;
+use hfdem_core::{Crack, CrackKind, DVec2, Material, Stage, State};
+use hfdem_hydro::{FaceRole, FluidParams, FluidUpdate, HydroParams, PoreNetwork};
+
+fn material() -> Material {
+    Material {
+        density_kg_m3: 2630.0,
+        normal_stiffness_n_m: 1.4e10,
+        shear_stiffness_n_m: 5.6e9,
+        friction: 0.5,
+    }
+}
+
+/// A hexagonal block whose neighbours overlap slightly (every neighbour pair is a touching
+/// channel; the contact list is filled by brute force with zero forces).
+fn block() -> State {
+    let r = 1e-3;
+    let mut s = State::new(vec![material()]);
+    HexBlock {
+        columns: 6,
+        rows: 5,
+        radius_m: r,
+        origin: DVec2::ZERO,
+        material: 0,
+    }
+    .push(&mut s, 2630.0);
+    for i in 0..s.particles.len() {
+        s.particles.set_radius(i, r * 1.001, 2630.0);
+    }
+    let p = &s.particles;
+    let c = &mut s.contacts;
+    for i in 0..p.len() {
+        for j in i + 1..p.len() {
+            let overlap = p.radius[i] + p.radius[j] - (p.position[j] - p.position[i]).length();
+            if overlap > 0.0 {
+                c.i.push(i as u32);
+                c.j.push(j as u32);
+                c.shear_force_n.push(DVec2::ZERO);
+                c.force_on_j_n.push(DVec2::ZERO);
+                c.torque_n_m.push([0.0; 2]);
+                c.overlap_m.push(overlap);
+            }
+        }
+    }
+    s
+}
+
+/// Pressurises one domain next to an interior edge whose pair is broken (a crack in the
+/// state's log), steps the network, and returns the fluid store gained by the domain on the
+/// other side of the edge, m^3.
+fn gained_across_broken_edge(broken_aperture_m: f64) -> f64 {
+    let mut state = block();
+    let mut params = HydroParams::new(FluidParams {
+        initial_aperture_m: 0.0,
+        broken_aperture_m,
+        ..FluidParams::default()
+    });
+    params.update = FluidUpdate::Implicit;
+    params.pressure_forces = false;
+    let mut net = PoreNetwork::new(params);
+    net.setup(&mut state).unwrap();
+    net.initialise(&state);
+    // an interior edge between two domains
+    let t = net.topology();
+    let (mut da, mut db, mut pair) = (0, 0, (0, 0));
+    let mut found = false;
+    for e in 0..t.edge_count() as u32 {
+        if let (FaceRole::Domain(a), FaceRole::Domain(b)) = (t.role_of(2 * e), t.role_of(2 * e + 1))
+        {
+            let (i, j) = hfdem_hydro::network::key_pair(t.edge_key[e as usize]);
+            (da, db, pair) = (a as usize, b as usize, (i, j));
+            found = true;
+            break;
+        }
+    }
+    assert!(found, "the block has an interior edge");
+    let mid = 0.5
+        * (state.particles.position[pair.0 as usize] + state.particles.position[pair.1 as usize]);
+    state.cracks.push(Crack {
+        time_s: 0.0,
+        step: 0,
+        location_m: mid,
+        orientation_rad: 0.0,
+        length_m: 2e-3,
+        kind: CrackKind::Tensile,
+        particles: [pair.0, pair.1],
+        bond: 0,
+        sigma_max_pa: 0.0,
+        tau_max_pa: 0.0,
+    });
+    let v = net.volumes()[da];
+    net.set_stored(da, v * (1.0 + 5e6 / 2.2e9));
+    let before = net.stored()[db];
+    state.clock.dt_s = 1e-6;
+    net.run(&mut state).unwrap();
+    // the same edge, the same two domains: no topology change (the pair still touches)
+    assert_eq!(net.topology().domain_count(), t_count(&state));
+    net.stored()[db] - before
+}
+
+fn t_count(state: &State) -> usize {
+    let mut net = PoreNetwork::new(HydroParams::new(FluidParams::default()));
+    net.initialise(state);
+    net.topology().domain_count()
+}
+
+#[test]
+fn a_broken_bond_conducts_in_impermeable_rock() {
+    let gained = gained_across_broken_edge(1e-5);
+    assert!(
+        gained > 0.0,
+        "fluid crossed the broken pair's channel: gained {gained:e} m^3"
+    );
+}
+
+#[test]
+fn without_a_residual_aperture_the_broken_bond_stays_sealed() {
+    let gained = gained_across_broken_edge(0.0);
+    assert_eq!(gained, 0.0, "w0 = 0 and w_r = 0: no channel conducts");
+}
