@@ -4,6 +4,20 @@
 //! `topology` (edges, channels, volumes, rebuilds), `pressure` (the pressure update),
 //! `forces` (pressure forces, snapshots, flow measurements), and `crate::readout` (what it
 //! publishes).
+//!
+//! ## Threads
+//! The per-edge geometry (contact points, edge angles, apertures, conductances), the per-domain
+//! volumes and the per-domain flux sums (the explicit step bound, the fluid moved along the
+//! channels, the net inflows of the active set) run in parallel over fixed chunks of
+//! [`EDGE_CHUNK`] edges and [`DOMAIN_CHUNK`] domains, on the calling rayon pool. No float sum
+//! crosses a chunk: every edge value is computed from that edge alone, and every domain
+//! *gathers* its channels in increasing edge order, the order in which the sequential scatter
+//! over the edges added them, so the bits are those of the sequential loops whatever the thread
+//! count or the chunking. A network of fewer than [`PARALLEL_MIN_EDGES`] edges runs the same
+//! code on the calling thread, as does any network on a pool of one thread. The global sums stay
+//! sequential: the boundary outflow and inflow (in edge order), the compensated ledger sums, the
+//! borehole source, and the conjugate-gradient solve of the stiff domains (its dot products are
+//! ordered sums over the unknowns); so do the pressure forces on the particles.
 
 mod forces;
 mod pressure;
@@ -13,10 +27,54 @@ use crate::network::{key_pair, pair_key, FaceRole, Topology, NONE};
 use crate::params::{BoreholeLoading, Boundary, FluidUpdate, HydroParams};
 use crate::readout::{DomainView, HydroReadout, PoreFluid, UpdateUsed};
 use crate::solve::SpdSystem;
+use rayon::prelude::*;
+
 use hfdem_core::{
     cross, series, Access, DVec2, DataId, DtBound, Field, Phase, Stage, StageError, State,
     BOND_THICKNESS_M,
 };
+
+/// Edges per task of the parallel per-edge loops (a fixed length: the task boundaries depend on
+/// the edge count only).
+pub const EDGE_CHUNK: usize = 256;
+/// Domains per task of the parallel per-domain loops.
+pub const DOMAIN_CHUNK: usize = 128;
+/// By default networks with fewer edges run their loops on the calling thread (rayon's
+/// overhead would exceed the work; [`PoreNetwork::with_parallel_min_edges`] changes it); the
+/// result bits are the same either way.
+pub const PARALLEL_MIN_EDGES: usize = 1024;
+
+/// Runs `f(first index, chunk)` over `out` in chunks of `chunk`, in parallel when `par`. `f`
+/// must compute each element from its own inputs only, so that the chunking cannot change a
+/// bit.
+fn for_chunks<T: Send>(out: &mut [T], chunk: usize, par: bool, f: impl Fn(usize, &mut [T]) + Sync) {
+    if par {
+        out.par_chunks_mut(chunk)
+            .enumerate()
+            .for_each(|(c, s)| f(c * chunk, s));
+    } else {
+        f(0, out);
+    }
+}
+
+/// [`for_chunks`] over two slices of the same length, chunked alike.
+fn for_chunks2<T: Send, U: Send>(
+    a: &mut [T],
+    b: &mut [U],
+    chunk: usize,
+    par: bool,
+    f: impl Fn(usize, &mut [T], &mut [U]) + Sync,
+) {
+    debug_assert_eq!(a.len(), b.len());
+    if par {
+        a.par_chunks_mut(chunk)
+            .zip(b.par_chunks_mut(chunk))
+            .enumerate()
+            .for_each(|(c, (x, y))| f(c * chunk, x, y));
+    } else {
+        f(0, a, b);
+    }
+}
 
 /// Neumaier-compensated sum (the stored total is 10^3 times a run's injected volume).
 fn compensated_sum(v: &[f64]) -> f64 {
@@ -60,6 +118,10 @@ pub struct PoreNetwork {
     chan_a: Vec<u32>,
     chan_b: Vec<u32>,
     chan_side: Vec<u8>,
+    /// The channels of each domain, in increasing edge order (the order of the gathers).
+    dom_chan: DomainChannels,
+    /// The channels from a domain to the exterior, in increasing edge order.
+    exterior_chan: Vec<u32>,
     conductance: Vec<f64>,
     contact_point: Vec<DVec2>,
     /// Direction angle of each edge `i -> j`, tracked continuously between topology changes.
@@ -94,6 +156,8 @@ pub struct PoreNetwork {
     x: Vec<f64>,
     system: SpdSystem,
     last_min_dt: f64,
+    /// Networks with fewer edges run the chunked loops on the calling thread.
+    parallel_min_edges: usize,
 }
 
 const SIDE_NONE: u8 = 255;
@@ -118,6 +182,15 @@ impl EdgeStatics {
         self.f0.clear();
         self.cond_coef.clear();
     }
+}
+
+/// The channels of every domain, flattened (compressed rows): the entries of domain `d` are
+/// `entry[start[d]..start[d + 1]]`, each `e << 1 | end` for channel `e` of which `d` is end
+/// `a` (0) or `b` (1), in increasing `e`.
+#[derive(Debug, Clone, Default)]
+struct DomainChannels {
+    start: Vec<u32>,
+    entry: Vec<u32>,
 }
 
 /// The corners of every domain, flattened: corner `k` sits at node `v[k]` between the
@@ -167,6 +240,8 @@ impl PoreNetwork {
             chan_a: Vec::new(),
             chan_b: Vec::new(),
             chan_side: Vec::new(),
+            dom_chan: DomainChannels::default(),
+            exterior_chan: Vec::new(),
             conductance: Vec::new(),
             contact_point: Vec::new(),
             edge_alpha: Vec::new(),
@@ -194,7 +269,21 @@ impl PoreNetwork {
             x: Vec::new(),
             system: SpdSystem::default(),
             last_min_dt: f64::INFINITY,
+            parallel_min_edges: PARALLEL_MIN_EDGES,
         }
+    }
+
+    /// The same stage with the chunked loops going to the rayon pool from `edges` edges on
+    /// (default [`PARALLEL_MIN_EDGES`]; 0: always, `usize::MAX`: never). Only the speed
+    /// changes, never a bit of the result.
+    pub fn with_parallel_min_edges(mut self, edges: usize) -> Self {
+        self.parallel_min_edges = edges;
+        self
+    }
+
+    /// Whether the loops over a network of `edges` edges go to the rayon pool.
+    fn parallel(&self, edges: usize) -> bool {
+        edges >= self.parallel_min_edges && rayon::current_num_threads() > 1
     }
 
     /// The readout of the last step (the same as the state's [`PoreFluid::readout`]).

@@ -31,29 +31,59 @@ impl PoreNetwork {
                     }
                 }),
         );
-        for e in 0..self.chan_a.len() {
-            let a = self.chan_a[e];
-            if a == NONE {
-                continue;
-            }
-            let c = self.conductance[e];
-            let b = self.chan_b[e];
-            if b != NONE {
-                let q = c * (self.p_flux[a as usize] - self.p_flux[b as usize]) * dt;
-                self.stored[a as usize] -= q;
-                self.stored[b as usize] += q;
-                let up = if q > 0.0 { a } else { b };
-                let moved = q * self.frac[up as usize];
-                self.injected_store[a as usize] -= moved;
-                self.injected_store[b as usize] += moved;
-            } else if let Boundary::Drained { pressure_pa } =
-                self.params.boundaries.side(self.chan_side[e])
-            {
-                let q = c * (self.p_flux[a as usize] - pressure_pa) * dt;
-                self.stored[a as usize] -= q;
+        // each domain gathers its channels in edge order (the order of the sequential scatter),
+        // in parallel over fixed chunks of domains
+        let par = self.parallel(self.chan_a.len());
+        let (dc, chan_a, chan_b, chan_side) =
+            (&self.dom_chan, &self.chan_a, &self.chan_b, &self.chan_side);
+        let (cond, p_flux, frac) = (&self.conductance, &self.p_flux, &self.frac);
+        let bounds = &self.params.boundaries;
+        for_chunks2(
+            &mut self.stored,
+            &mut self.injected_store,
+            DOMAIN_CHUNK,
+            par,
+            |d0, stored, injected| {
+                for (q, (stored, injected)) in
+                    stored.iter_mut().zip(injected.iter_mut()).enumerate()
+                {
+                    let d = d0 + q;
+                    let (mut s, mut inj) = (*stored, *injected);
+                    for &en in &dc.entry[dc.start[d] as usize..dc.start[d + 1] as usize] {
+                        let e = (en >> 1) as usize;
+                        let (a, b) = (chan_a[e], chan_b[e]);
+                        let c = cond[e];
+                        if b != NONE {
+                            let q = c * (p_flux[a as usize] - p_flux[b as usize]) * dt;
+                            let up = if q > 0.0 { a } else { b };
+                            let moved = q * frac[up as usize];
+                            if en & 1 == 0 {
+                                s -= q;
+                                inj -= moved;
+                            } else {
+                                s += q;
+                                inj += moved;
+                            }
+                        } else if let Boundary::Drained { pressure_pa } = bounds.side(chan_side[e])
+                        {
+                            let q = c * (p_flux[a as usize] - pressure_pa) * dt;
+                            s -= q;
+                            if q > 0.0 {
+                                inj -= q * frac[a as usize];
+                            }
+                        }
+                    }
+                    (*stored, *injected) = (s, inj);
+                }
+            },
+        );
+        // what crossed the drained edges, summed in edge order
+        for &e in &self.exterior_chan {
+            let e = e as usize;
+            if let Boundary::Drained { pressure_pa } = bounds.side(chan_side[e]) {
+                let q = cond[e] * (p_flux[chan_a[e] as usize] - pressure_pa) * dt;
                 if q > 0.0 {
                     self.outflow += q;
-                    self.injected_store[a as usize] -= q * self.frac[a as usize];
                 } else {
                     self.inflow -= q;
                 }
@@ -98,24 +128,26 @@ impl PoreNetwork {
         };
         let dirichlet = dirichlet.filter(|_| dir_d != NONE);
         // stable explicit step of each domain
-        self.sum_c.clear();
         self.sum_c.resize(nd, 0.0);
-        for e in 0..self.chan_a.len() {
-            let a = self.chan_a[e];
-            if a == NONE {
-                continue;
-            }
-            let b = self.chan_b[e];
-            let c = self.conductance[e];
-            if b != NONE {
-                self.sum_c[a as usize] += c;
-                self.sum_c[b as usize] += c;
-            } else if matches!(
-                self.params.boundaries.side(self.chan_side[e]),
-                Boundary::Drained { .. }
-            ) {
-                self.sum_c[a as usize] += c;
-            }
+        {
+            let (dc, chan_b, chan_side) = (&self.dom_chan, &self.chan_b, &self.chan_side);
+            let (cond, bounds) = (&self.conductance, &self.params.boundaries);
+            let par = self.parallel(self.chan_a.len());
+            for_chunks(&mut self.sum_c, DOMAIN_CHUNK, par, |d0, sums| {
+                for (q, sum) in sums.iter_mut().enumerate() {
+                    let d = d0 + q;
+                    let mut acc = 0.0;
+                    for &en in &dc.entry[dc.start[d] as usize..dc.start[d + 1] as usize] {
+                        let e = (en >> 1) as usize;
+                        if chan_b[e] != NONE
+                            || matches!(bounds.side(chan_side[e]), Boundary::Drained { .. })
+                        {
+                            acc += cond[e];
+                        }
+                    }
+                    *sum = acc;
+                }
+            });
         }
         // the smallest V / sum c, compared cross-multiplied (one division at the end)
         let (mut best_v, mut best_c) = (1.0f64, 0.0f64);
@@ -265,29 +297,40 @@ impl PoreNetwork {
         }
     }
 
-    /// Net inflow of every domain in `dt` with the pressures `p_flux`, into `gain`.
+    /// Net inflow of every domain in `dt` with the pressures `p_flux`, into `gain` (a gather per
+    /// domain, like [`Self::apply_fluxes`]).
     pub(super) fn net_inflows(&self, dt: f64, q_in: f64, gain: &mut Vec<f64>) {
-        gain.clear();
         gain.resize(self.stored.len(), 0.0);
-        if self.borehole != NONE {
-            gain[self.borehole as usize] += q_in * dt;
-        }
-        for e in 0..self.chan_a.len() {
-            let (a, b) = (self.chan_a[e], self.chan_b[e]);
-            if a == NONE {
-                continue;
+        let (dc, chan_a, chan_b, chan_side) =
+            (&self.dom_chan, &self.chan_a, &self.chan_b, &self.chan_side);
+        let (cond, p_flux, bounds) = (&self.conductance, &self.p_flux, &self.params.boundaries);
+        let borehole = self.borehole as usize;
+        let par = self.parallel(chan_a.len());
+        for_chunks(gain, DOMAIN_CHUNK, par, |d0, gains| {
+            for (q, gain) in gains.iter_mut().enumerate() {
+                let d = d0 + q;
+                let mut g = 0.0;
+                if d == borehole {
+                    g += q_in * dt;
+                }
+                for &en in &dc.entry[dc.start[d] as usize..dc.start[d + 1] as usize] {
+                    let e = (en >> 1) as usize;
+                    let (a, b) = (chan_a[e], chan_b[e]);
+                    let c = cond[e] * dt;
+                    if b != NONE {
+                        let q = c * (p_flux[a as usize] - p_flux[b as usize]);
+                        if en & 1 == 0 {
+                            g -= q;
+                        } else {
+                            g += q;
+                        }
+                    } else if let Boundary::Drained { pressure_pa } = bounds.side(chan_side[e]) {
+                        g += c * (pressure_pa - p_flux[a as usize]);
+                    }
+                }
+                *gain = g;
             }
-            let c = self.conductance[e] * dt;
-            if b != NONE {
-                let q = c * (self.p_flux[a as usize] - self.p_flux[b as usize]);
-                gain[a as usize] -= q;
-                gain[b as usize] += q;
-            } else if let Boundary::Drained { pressure_pa } =
-                self.params.boundaries.side(self.chan_side[e])
-            {
-                gain[a as usize] += c * (pressure_pa - self.p_flux[a as usize]);
-            }
-        }
+        });
     }
 
     /// One backward-Euler solve over the implicit, saturated domains; the others are known.

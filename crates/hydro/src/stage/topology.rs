@@ -123,6 +123,46 @@ impl PoreNetwork {
             self.chan_b.push(b);
             self.chan_side.push(side);
         }
+        // the channels of each domain in increasing edge order (a counting sort), and those to
+        // the exterior
+        let nd = t.domain_count();
+        let dc = &mut self.dom_chan;
+        dc.start.clear();
+        dc.start.resize(nd + 1, 0);
+        self.exterior_chan.clear();
+        for e in 0..m {
+            let (a, b) = (self.chan_a[e], self.chan_b[e]);
+            if a == NONE {
+                continue;
+            }
+            dc.start[a as usize + 1] += 1;
+            if b != NONE {
+                dc.start[b as usize + 1] += 1;
+            } else {
+                self.exterior_chan.push(e as u32);
+            }
+        }
+        for d in 0..nd {
+            dc.start[d + 1] += dc.start[d];
+        }
+        dc.entry.clear();
+        dc.entry.resize(dc.start[nd] as usize, 0);
+        // `fill[d]`: the next free entry of domain d (scratch borrowed from `unknown`)
+        let fill = &mut self.unknown;
+        fill.clear();
+        fill.extend_from_slice(&dc.start[..nd]);
+        for e in 0..m as u32 {
+            let (a, b) = (self.chan_a[e as usize], self.chan_b[e as usize]);
+            if a == NONE {
+                continue;
+            }
+            dc.entry[fill[a as usize] as usize] = e << 1;
+            fill[a as usize] += 1;
+            if b != NONE {
+                dc.entry[fill[b as usize] as usize] = (e << 1) | 1;
+                fill[b as usize] += 1;
+            }
+        }
     }
 
     /// The per-topology constants of the step loops: each edge's ends and radius terms, each
@@ -174,41 +214,46 @@ impl PoreNetwork {
         c.start.push(c.u.len() as u32);
     }
 
-    /// Contact points, conductances and domain volumes at the current positions.
+    /// Contact points, conductances and domain volumes at the current positions: per edge, then
+    /// per domain, each in parallel over fixed chunks (every value depends on its own edge or
+    /// domain only, so the bits do not depend on the threads).
     pub(super) fn geometry(&mut self, state: &State) {
         let p = &state.particles;
         let f = &self.params.fluid;
         let m = self.edges.i.len();
-        self.contact_point.clear();
-        self.conductance.clear();
+        let par = self.parallel(m);
+        self.contact_point.resize(m, DVec2::ZERO);
+        self.conductance.resize(m, 0.0);
         let c = &state.contacts;
         let b = &state.bonds;
         let w0 = f.initial_aperture_m;
         let e = &self.edges;
-        for k in 0..m {
+        let (edge_contact, edge_bond) = (&self.edge_contact[..], &self.edge_bond[..]);
+        // edge k: its contact point and conductance; tracks its direction and angle
+        let edge = |k: usize, dir: &mut DVec2, angle: &mut f64| -> (DVec2, f64) {
             let (i, j) = (e.i[k] as usize, e.j[k] as usize);
             let d = p.position[j] - p.position[i];
             let dist = d.length();
-            self.contact_point.push(p.position[i] + d * e.frac_i[k]);
+            let contact_point = p.position[i] + d * e.frac_i[k];
             // the edge turned by atan(x), x = (d_old x d) / (d_old . d): a series for the
             // small turns of a step (truncation below 1e-21 rad for |x| < 1e-3), atan2 else
-            let prev = self.edge_dir[k];
+            let prev = *dir;
             let (xc, xd) = (cross(prev, d), prev.dot(d));
             let mut alpha = if xd > 0.0 && xc.abs() < 1e-3 * xd {
                 let x = xc / xd;
                 let x2 = x * x;
-                self.edge_alpha[k] + x * (1.0 - x2 * (1.0 / 3.0 - 0.2 * x2))
+                *angle + x * (1.0 - x2 * (1.0 / 3.0 - 0.2 * x2))
             } else {
                 d.y.atan2(d.x)
             };
             if alpha.abs() > std::f64::consts::PI {
                 alpha -= std::f64::consts::TAU * (alpha / std::f64::consts::TAU).round();
             }
-            self.edge_alpha[k] = alpha;
-            self.edge_dir[k] = d;
+            *angle = alpha;
+            *dir = d;
             let gap = dist - e.radius_sum[k];
-            let kc = self.edge_contact[k];
-            let kb = self.edge_bond[k];
+            let kc = edge_contact[k];
+            let kb = edge_bond[k];
             let aperture = if kb != NONE || gap <= 0.0 {
                 // intact bond or touching: closing under the compressive normal force
                 let mut fnc = 0.0;
@@ -222,38 +267,76 @@ impl PoreNetwork {
             } else {
                 w0 + gap
             };
-            self.conductance
-                .push(aperture * aperture * aperture * e.cond_coef[k]);
+            (
+                contact_point,
+                aperture * aperture * aperture * e.cond_coef[k],
+            )
+        };
+        let edge_chunk = |k0: usize,
+                          points: &mut [DVec2],
+                          conductance: &mut [f64],
+                          angles: &mut [f64],
+                          dirs: &mut [DVec2]| {
+            for (q, (((point, g), angle), dir)) in points
+                .iter_mut()
+                .zip(conductance.iter_mut())
+                .zip(angles.iter_mut())
+                .zip(dirs.iter_mut())
+                .enumerate()
+            {
+                (*point, *g) = edge(k0 + q, dir, angle);
+            }
+        };
+        if par {
+            self.contact_point
+                .par_chunks_mut(EDGE_CHUNK)
+                .zip(self.conductance.par_chunks_mut(EDGE_CHUNK))
+                .zip(self.edge_alpha.par_chunks_mut(EDGE_CHUNK))
+                .zip(self.edge_dir.par_chunks_mut(EDGE_CHUNK))
+                .enumerate()
+                .for_each(|(n, (((pt, g), al), dr))| edge_chunk(n * EDGE_CHUNK, pt, g, al, dr));
+        } else {
+            edge_chunk(
+                0,
+                &mut self.contact_point,
+                &mut self.conductance,
+                &mut self.edge_alpha,
+                &mut self.edge_dir,
+            );
         }
         let cs = &self.corners;
         let nd = cs.start.len().saturating_sub(1);
-        self.volume.clear();
+        self.volume.resize(nd, 0.0);
         const TAU: f64 = std::f64::consts::TAU;
         const PI: f64 = std::f64::consts::PI;
-        for d in 0..nd {
-            let (a, z) = (cs.start[d] as usize, cs.start[d + 1] as usize);
-            let o = p.position[cs.u[a] as usize];
-            let mut area2 = 0.0;
-            let mut sectors = 0.0;
-            for k in a..z {
-                let (u, v) = (cs.u[k] as usize, cs.v[k] as usize);
-                area2 += cross(p.position[u] - o, p.position[v] - o);
-                // the interior angle at v: from the direction v -> w counter-clockwise to v -> u
-                let (hb, ho) = (cs.back[k], cs.out[k]);
-                let mut theta = self.edge_alpha[(hb >> 1) as usize]
-                    - self.edge_alpha[(ho >> 1) as usize]
-                    + PI * ((hb & 1) as f64 - (ho & 1) as f64);
-                // branch-free wrap into (0, TAU] (adding or subtracting 0.0 keeps the bits:
-                // -0.0 takes the TAU branch)
-                theta += if theta <= 0.0 { TAU } else { 0.0 };
-                theta += if theta <= 0.0 { TAU } else { 0.0 };
-                theta -= if theta > TAU { TAU } else { 0.0 };
-                sectors += theta * cs.half_r2[k];
+        let edge_alpha = &self.edge_alpha[..];
+        let min_fraction = f.min_volume_fraction;
+        for_chunks(&mut self.volume, DOMAIN_CHUNK, par, |d0, volumes| {
+            for (q, volume) in volumes.iter_mut().enumerate() {
+                let d = d0 + q;
+                let (a, z) = (cs.start[d] as usize, cs.start[d + 1] as usize);
+                let o = p.position[cs.u[a] as usize];
+                let mut area2 = 0.0;
+                let mut sectors = 0.0;
+                for k in a..z {
+                    let (u, v) = (cs.u[k] as usize, cs.v[k] as usize);
+                    area2 += cross(p.position[u] - o, p.position[v] - o);
+                    // the interior angle at v: from the direction v -> w counter-clockwise to
+                    // v -> u
+                    let (hb, ho) = (cs.back[k], cs.out[k]);
+                    let mut theta = edge_alpha[(hb >> 1) as usize] - edge_alpha[(ho >> 1) as usize]
+                        + PI * ((hb & 1) as f64 - (ho & 1) as f64);
+                    // branch-free wrap into (0, TAU] (adding or subtracting 0.0 keeps the bits:
+                    // -0.0 takes the TAU branch)
+                    theta += if theta <= 0.0 { TAU } else { 0.0 };
+                    theta += if theta <= 0.0 { TAU } else { 0.0 };
+                    theta -= if theta > TAU { TAU } else { 0.0 };
+                    sectors += theta * cs.half_r2[k];
+                }
+                let area = 0.5 * area2;
+                *volume = (area - sectors).max(min_fraction * area) * BOND_THICKNESS_M;
             }
-            let area = 0.5 * area2;
-            self.volume
-                .push((area - sectors).max(f.min_volume_fraction * area) * BOND_THICKNESS_M);
-        }
+        });
     }
 
     /// Rebuilds the topology for the new edge set and moves the fluid: every new domain is
