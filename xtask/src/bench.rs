@@ -231,7 +231,7 @@ fn prepare_tile(path: &Path) -> Result<()> {
 }
 
 /// The CPU's model name, family and model (x86 /proc/cpuinfo fields), or "unknown".
-fn cpu_model() -> String {
+pub(crate) fn cpu_model() -> String {
     let Ok(text) = std::fs::read_to_string("/proc/cpuinfo") else {
         return "unknown".into();
     };

@@ -1,9 +1,10 @@
 //! `cargo xtask bench --hydrofrac`: the `hydrofrac` case timed on each thread count, one child
 //! process per row (`cargo xtask run hydrofrac --threads T`). From the case's own LAMMPS-style
 //! stage timings of the injection (the confinement and the tension test for T are not timed):
-//! particle-steps/s of the injection, domain updates/s of the fluid stage, and the fluid stage's
-//! time over the mechanics' (contact + bonds + integration). Target of the issue: the fluid
-//! stage costs no more per step than the mechanics (ratio <= 1).
+//! particle-steps/s of the injection, its speed-up over the 1-thread row, domain updates/s of
+//! the fluid stage, each stage's share of the injection's stage time, and the fluid stage's time
+//! over the mechanics' (contact + bonds + integration). The table starts with the CPU model.
+//! Target of the issue: the fluid stage costs no more per step than the mechanics (ratio <= 1).
 
 use anyhow::{ensure, Context, Result};
 use std::path::Path;
@@ -49,6 +50,16 @@ pub fn run(threads: &[usize], root: &Path) -> Result<()> {
         let ratio = metric(&s, "fluid stage time / mechanics")?;
         let domains = metric(&s, "domain updates per second")?;
         let fluid_share = metric(&s, "injection wall time share: pore-network")?;
+        const SHARE: &str = "injection wall time share: ";
+        let shares: serde_json::Map<String, serde_json::Value> = s["metrics"]
+            .as_array()
+            .context("summary.json has no metrics")?
+            .iter()
+            .filter_map(|m| {
+                let stage = m["name"].as_str()?.strip_prefix(SHARE)?;
+                Some((stage.to_string(), m["value"].clone()))
+            })
+            .collect();
         rows.push(serde_json::json!({
             "threads": t,
             "particles": particles,
@@ -58,33 +69,66 @@ pub fn run(threads: &[usize], root: &Path) -> Result<()> {
             "domain_updates_per_s_of_fluid_time": domains,
             "fluid_share_of_step": fluid_share,
             "fluid_over_mechanics": ratio,
+            "stage_shares": shares,
             "fingerprint": s["fingerprint"],
         }));
     }
+    let one = rows
+        .iter()
+        .find(|r| r["threads"] == 1)
+        .and_then(|r| r["particle_steps_per_s"].as_f64());
+    for r in &mut rows {
+        let speedup = one
+            .zip(r["particle_steps_per_s"].as_f64())
+            .map(|(a, b)| b / a);
+        r["speedup_over_1_thread"] = serde_json::json!(speedup);
+    }
+    let cpu = crate::bench::cpu_model();
+    let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
     println!(
-        "{:>7} {:>9} {:>8} {:>10} {:>14} {:>16} {:>11} {:>10}",
+        "machine: {cpu}, {cpus} cpu(s) (figures depend on the CPU and its load: compare rows from one machine)"
+    );
+    println!(
+        "{:>7} {:>9} {:>8} {:>10} {:>14} {:>8} {:>16} {:>11} {:>10}",
         "threads",
         "particles",
         "steps",
         "wall_s",
         "p-steps/s",
+        "speedup",
         "domain upd/s",
         "fluid share",
         "fluid/mech"
     );
     for r in &rows {
         println!(
-            "{:>7} {:>9.0} {:>8.0} {:>10.3} {:>14.4e} {:>16.4e} {:>11.3} {:>10.3}",
+            "{:>7} {:>9.0} {:>8.0} {:>10.3} {:>14.4e} {:>8.3} {:>16.4e} {:>11.3} {:>10.3}",
             r["threads"],
             r["particles"].as_f64().unwrap_or(f64::NAN),
             r["injection_steps"].as_f64().unwrap_or(f64::NAN),
             r["injection_wall_s"].as_f64().unwrap_or(f64::NAN),
             r["particle_steps_per_s"].as_f64().unwrap_or(f64::NAN),
+            r["speedup_over_1_thread"].as_f64().unwrap_or(f64::NAN),
             r["domain_updates_per_s_of_fluid_time"]
                 .as_f64()
                 .unwrap_or(f64::NAN),
             r["fluid_share_of_step"].as_f64().unwrap_or(f64::NAN),
             r["fluid_over_mechanics"].as_f64().unwrap_or(f64::NAN),
+        );
+    }
+    for r in &rows {
+        let shares: Vec<String> = r["stage_shares"]
+            .as_object()
+            .map(|m| {
+                m.iter()
+                    .map(|(k, v)| format!("{k} {:.3}", v.as_f64().unwrap_or(f64::NAN)))
+                    .collect()
+            })
+            .unwrap_or_default();
+        println!(
+            "  {} thread(s), stage shares: {}",
+            r["threads"],
+            shares.join(", ")
         );
     }
     let worst = rows
@@ -104,8 +148,9 @@ pub fn run(threads: &[usize], root: &Path) -> Result<()> {
     let path = dir.join("hydrofrac.json");
     std::fs::write(
         &path,
-        serde_json::to_string_pretty(&serde_json::json!({ "case": "hydrofrac", "rows": rows }))?
-            + "\n",
+        serde_json::to_string_pretty(
+            &serde_json::json!({ "case": "hydrofrac", "cpu": cpu, "cpus": cpus, "rows": rows }),
+        )? + "\n",
     )?;
     println!("wrote {}", path.display());
     Ok(())

@@ -39,10 +39,11 @@ use hfdem_core::{
 pub const EDGE_CHUNK: usize = 256;
 /// Domains per task of the parallel per-domain loops.
 pub const DOMAIN_CHUNK: usize = 128;
-/// By default networks with fewer edges run their loops on the calling thread (rayon's
-/// overhead would exceed the work; [`PoreNetwork::with_parallel_min_edges`] changes it); the
-/// result bits are the same either way.
-pub const PARALLEL_MIN_EDGES: usize = 1024;
+/// By default networks with fewer edges run their loops on the calling thread
+/// ([`PoreNetwork::with_parallel_min_edges`] changes it); the result bits are the same either
+/// way. At the `hydrofrac` case's 1,400 edges the pool's start-up and waits cost more than they
+/// save (measured on a loaded 2-core host: `docs/benchmarks.md`, section 4).
+pub const PARALLEL_MIN_EDGES: usize = 4096;
 
 /// Runs `f(first index, chunk)` over `out` in chunks of `chunk`, in parallel when `par`. `f`
 /// must compute each element from its own inputs only, so that the chunking cannot change a
