@@ -1080,3 +1080,30 @@ fn settings_only_the_first_seed_or_the_rock_file_would_read_are_refused() {
         ],
     );
 }
+
+#[test]
+fn notched_tension_refuses_a_notch_outside_half_the_width() {
+    // W = 55 mm: the notch depth must lie in (0, 27.5 mm]
+    for depth in ["0.03", "-0.001", "0"] {
+        out_of_range(
+            "notched-tension",
+            &[&format!("setup.notch_depth_m={depth}")],
+            &["setup.notch_depth_m", "(0, W/2] = (0, 0.0275] m"],
+        );
+    }
+    out_of_range(
+        "notched-tension",
+        &["setup.brazilian_diameter_m=0.005"],
+        &["setup.brazilian_diameter_m", "8 R_max"],
+    );
+    out_of_range(
+        "brazilian",
+        &["setup.nominal_tensile_strength_pa=-1"],
+        &["setup.nominal_tensile_strength_pa", "> 0 Pa"],
+    );
+    out_of_range(
+        "brazilian",
+        &["setup.size_exponent_tolerance=0"],
+        &["setup.size_exponent_tolerance", "(0, 1]"],
+    );
+}

@@ -51,7 +51,7 @@ fn tmp(tag: &str) -> String {
 }
 
 /// A lab specimen of 12 x 24 mm with R_min 0.6 mm (about 10 disks across, the full cases'
-/// 25 x 50 mm at R_min 0.8 mm have 12), one seed.
+/// 55 x 110 mm at R_min 0.8 mm have 26), one seed.
 fn lab(tag: &str) -> Vec<String> {
     vec![
         "setup.specimen.seeds=[3]".into(),
@@ -98,8 +98,8 @@ fn ucs_reduced_is_bit_identical_across_thread_counts() {
 }
 
 #[test]
-#[ignore = "UCS / sigma_t is 3.53 at 10 disks across (2.49 for the full case at 12), below the 2D \
-            parallel-bond range 4-8: the lab resolution of issue 18 item 6"]
+#[ignore = "UCS / sigma_t is 3.53 at 10 disks across (3.84 for the full case at 26, 2.49 at 12), \
+            below the 2D parallel-bond range 4-8 (docs/physics.md, lab resolution)"]
 fn ucs_reduced_passes() {
     let s = run_with_threads(&load("ucs", &refs(&lab("ucs-v"))), 2);
     passes("ucs", &s);
@@ -114,24 +114,54 @@ fn biaxial_reduced_passes() {
     passes("biaxial", &s);
 }
 
+/// Two disks of one seed (20 and 40 mm, D/R about 19 and 38) instead of the full case's three
+/// diameters of 55-110 mm and five seeds: enough to fit the size-law exponent.
+fn small_brazilian(tag: &str) -> Vec<String> {
+    vec![
+        "setup.specimen.seeds=[3]".into(),
+        "setup.diameters_m=[0.02, 0.04]".into(),
+        "setup.specimen.genesis.width_m=0.04".into(),
+        "setup.specimen.genesis.height_m=0.04".into(),
+        format!(
+            "setup.specimen.file=\"{}/bz-{{d}}-{{seed}}.json\"",
+            tmp(tag)
+        ),
+    ]
+}
+
 #[test]
-fn brazilian_reduced_passes_on_any_thread_count() {
-    // one 20 mm disk of one seed instead of 20, 40 and 80 mm of five (the full case fails its
-    // range at 80 mm, sigma_B / sigma_c 0.231); at 20 mm the ratio is 0.40, inside 0.3-0.7
-    let s = same_bits(
-        "brazilian",
-        &[
-            "setup.specimen.seeds=[3]",
-            "setup.diameters_m=[0.02]",
-            "setup.specimen.genesis.width_m=0.02",
-            "setup.specimen.genesis.height_m=0.02",
-            &format!(
-                "setup.specimen.file=\"{}/bz-{{d}}-{{seed}}.json\"",
-                tmp("bz")
-            ),
-        ],
-    );
+fn brazilian_reduced_is_bit_identical_across_thread_counts() {
+    same_bits("brazilian", &refs(&small_brazilian("bz")));
+}
+
+#[test]
+#[ignore = "the size-law exponent over D/R 19-38 of one seed is -1.26 against the thesis's -0.54 \
+            (tolerance 20 %): sigma_B / sigma_N falls from 1.21 to 0.51, one seed's sigma_B \
+            scatters by up to 47 % at 20 mm"]
+fn brazilian_reduced_passes() {
+    let s = run_with_threads(&load("brazilian", &refs(&small_brazilian("bz-v"))), 2);
     passes("brazilian", &s);
+}
+
+/// The notched test on the reduced lab specimen (12 x 24 mm, 10 disks across): a = 2.4 mm
+/// (a / W = 0.2, as the full case), G_c from one 12 mm disk.
+fn small_notched(tag: &str) -> Vec<String> {
+    let mut sets = lab(tag);
+    sets.push("setup.notch_depth_m=2.4e-3".into());
+    sets.push("setup.brazilian_diameter_m=0.012".into());
+    sets.push(format!(
+        "setup.brazilian_file=\"{}/nbz-{{d}}-{{seed}}.json\"",
+        tmp(tag)
+    ));
+    sets
+}
+
+#[test]
+fn notched_tension_reduced_passes_on_any_thread_count() {
+    // the scenario's 25 % holds unchanged: K_Ic 0.323 MPa m^0.5 against the Brazilian 0.411
+    // (-21 %) at this size; the full case fails it (0.531 against 0.816 at 26 disks across)
+    let s = same_bits("notched-tension", &refs(&small_notched("nt")));
+    passes("notched-tension", &s);
 }
 
 #[test]

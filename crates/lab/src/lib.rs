@@ -15,7 +15,8 @@
 //! - the procedures, quasi-static with local damping (PFC practice): [`compression`]
 //!   (unconfined between smooth platens, or confined/biaxial with servo-controlled side walls),
 //!   [`direct_tension`] (fixed grips pulled apart), [`brazilian_test`] (a disk split between two
-//!   rigid curved jaws), each returning a [`TestResult`] (the load curve of [`LoadPoint`]s,
+//!   rigid curved jaws), [`notched_tension`] (direct tension of a specimen with an edge notch
+//!   cut by removing bonds, `K_Ic = Y(a/W) sigma sqrt(pi a)` with Tada's [`sent_factor`]), each returning a [`TestResult`] (the load curve of [`LoadPoint`]s,
 //!   peak strength, crack counts, fingerprint, crack CSV);
 //! - the measurements on the load curve: the elastic modulus and Poisson's ratio from the chord
 //!   between 25 % and 50 % of the peak ([`chord`]), the statistics over seeds ([`mean_std`]),
@@ -43,6 +44,7 @@
 
 pub mod brazilian;
 pub mod measure;
+pub mod notch;
 pub mod procedures;
 pub mod rock;
 
@@ -54,6 +56,7 @@ pub use measure::{
     arms, chord, crack_axis, extent_along, fit_line, mean_std, mohr_coulomb, most_compressive,
     particle_stresses, r_squared, tip_speed,
 };
+pub use notch::{cut_bonds_along, notched_tension, sent_factor, NotchedResult};
 pub use procedures::{
     bonded_stages, compression, contact_energy_j, direct_tension, servo_speed_cap, specimen,
     LoadPoint, Specimen, TestResult, MAX_STRAIN, POST_PEAK_FRACTION, SAMPLE_EVERY,

@@ -140,6 +140,8 @@ cases! {
     Biaxial => lab::biaxial::Biaxial,
     /// A bonded disk split between platens: Brazilian strength, size effect, toughness.
     Brazilian => lab::brazilian::Brazilian,
+    /// A bonded specimen with an edge notch pulled apart: K_Ic against the Brazilian estimate.
+    NotchedTension => lab::notched_tension::NotchedTension,
     /// Steady flow through a bonded specimen: network permeability (Darcy), and the exact check
     /// on a hexagonal packing.
     DarcyPermeability => hydro::darcy::DarcyPermeability,

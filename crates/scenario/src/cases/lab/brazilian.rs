@@ -4,8 +4,14 @@
 //! - Brazilian strength `sigma_B = 2 P / (pi D t)` (thesis TA.1), `P` the peak jaw force,
 //!   `t = 1 m` (the point-load formula; for the 10-degree arcs Hondros's centre stress is
 //!   `hfdem_lab::hondros_factor` = 0.960 of it);
-//! - size effect: `sigma_B` against `D / R_mean` over the diameters, fitted as a power law
-//!   `sigma_B ~ (D/R)^b`, shown next to the thesis's fit `b = -0.54` (Appendix A, approximate);
+//! - size effect against the thesis's own law (Appendix A, Eq. A.2):
+//!   `sigma_B / sigma_N = C (D/R)^-0.54`, `sigma_N` the nominal strength (the direct tensile
+//!   strength of the same rock, `nominal_tensile_strength_pa`), `R` the mean particle radius.
+//!   The constant `C` did not survive the text's extraction and the thesis gives no points, so
+//!   only the exponent is a reference: `sigma_B / sigma_N = C (D/R)^b` is fitted (least squares
+//!   in log-log) over the diameters and `b` is judged against -0.54 within
+//!   `size_exponent_tolerance`; `C` of the free fit and `C` with the exponent held at -0.54 are
+//!   reported (not judged);
 //! - fracture toughness from the energy released up to the peak (thesis Appendix A):
 //!   `G_c = d(U_t - U_s) / dA_c`, the slope of the boundary work `U_t` (jaw force times
 //!   displacement, integrated) minus the stored strain energy `U_s` (bonds and particle
@@ -50,8 +56,15 @@ pub struct Brazilian {
     /// Young's modulus for `K_Ic = sqrt(E G_c)`, Pa (the `ucs` case's E of the same rock;
     /// null: K_Ic is not reported).
     pub young_modulus_pa: Option<f64>,
-    /// Reference exponent of the size effect `sigma_B ~ (D/R)^b` (the thesis's fit: -0.54).
+    /// The nominal tensile strength `sigma_N` of the rock, Pa (> 0): the direct tensile
+    /// strength (`cargo xtask run direct-tension` on the same rock), as the thesis's Eq. A.2.
+    pub nominal_tensile_strength_pa: f64,
+    /// Reference exponent `b` of the size law `sigma_B / sigma_N = C (D/R)^b` (the thesis's
+    /// Eq. A.2: -0.54; finite, non-zero).
     pub reference_size_exponent: f64,
+    /// Relative tolerance of the fitted exponent against the reference, in (0, 1] (judged with
+    /// two diameters or more).
+    pub size_exponent_tolerance: f64,
 }
 
 impl Case for Brazilian {
@@ -87,10 +100,20 @@ impl Case for Brazilian {
         if let Some(e) = self.young_modulus_pa {
             c.positive("setup.young_modulus_pa", e, " Pa");
         }
-        c.finite(
+        c.range(
             "setup.reference_size_exponent",
             self.reference_size_exponent,
-            "",
+            self.reference_size_exponent != 0.0,
+            "finite, non-zero (the thesis's Eq. A.2: -0.54)",
+        );
+        c.positive(
+            "setup.nominal_tensile_strength_pa",
+            self.nominal_tensile_strength_pa,
+            " Pa (the direct tensile strength of the rock)",
+        );
+        c.relative_tolerance(
+            "setup.size_exponent_tolerance",
+            self.size_exponent_tolerance,
         );
         // each disk is made in a D x D box: the genesis box must not say otherwise
         let g = &self.specimen.genesis;
@@ -146,11 +169,17 @@ pub fn run(
         let sb: Vec<f64> = these.iter().map(|r| r.sigma_b_pa).collect();
         let (m, sd) = mean_std(&sb);
         let dr = d / these[0].mean_radius_m;
-        size_pts.push((dr, m));
+        let ratio = m / s.nominal_tensile_strength_pa;
+        size_pts.push((dr, ratio));
         out.metrics.push(Metric::info(
             format!("sigma_B at D = {} mm, D/R = {dr:.0} (mean)", d * 1e3),
             "MPa",
             m / 1e6,
+        ));
+        out.metrics.push(Metric::info(
+            format!("sigma_B / sigma_N at D/R = {dr:.0}"),
+            "-",
+            ratio,
         ));
         out.metrics.push(Metric::info(
             format!(
@@ -186,39 +215,65 @@ pub fn run(
             }
         }
     }
-    // a 2D bonded-disk model splits at about its direct tensile strength or above it
-    // (sigma_t / sigma_c about 0.36-0.44 here, Brazilian / direct about 1-1.5: Potyondy &
-    // Cundall 2004; the thesis Appendix A): sigma_B / sigma_c in 0.3-0.7
-    let largest = size_pts.last().expect("at least one diameter").1;
-    out.metrics.push(Metric::in_range(
-        "sigma_B / sigma_c (largest diameter)",
+    // the thesis's size law, Eq. A.2: sigma_B / sigma_N = C (D/R)^-0.54, C lost in the text
+    let b_ref = s.reference_size_exponent;
+    let x: Vec<f64> = size_pts.iter().map(|p| p.0.ln()).collect();
+    let y: Vec<f64> = size_pts.iter().map(|p| p.1.ln()).collect();
+    // C with the exponent held at the reference: the geometric mean of ratio (D/R)^-b_ref
+    let c_ref = (x.iter().zip(&y).map(|(x, y)| y - b_ref * x).sum::<f64>() / x.len() as f64).exp();
+    out.metrics.push(Metric::info(
+        format!("C of sigma_B / sigma_N = C (D/R)^{b_ref} (exponent held)"),
         "-",
-        largest / s.rock.bonds.tensile_strength_pa,
-        (0.3, 0.7),
+        c_ref,
+    ));
+    let worst = size_pts
+        .iter()
+        .map(|p| (p.1 / (c_ref * p.0.powf(b_ref)) - 1.0).abs())
+        .fold(0.0, f64::max);
+    out.metrics.push(Metric::info(
+        "largest |sigma_B / law - 1| over the diameters (exponent held)",
+        "-",
+        worst,
     ));
     if size_pts.len() >= 2 {
-        let x: Vec<f64> = size_pts.iter().map(|p| p.0.ln()).collect();
-        let y: Vec<f64> = size_pts.iter().map(|p| p.1.ln()).collect();
-        let (_, b) = fit_line(&x, &y);
-        out.metrics.push(Metric::compared(
-            "size-effect exponent b in sigma_B ~ (D/R)^b",
+        let (ln_c, b) = fit_line(&x, &y);
+        out.metrics.push(Metric::info(
+            "C of the fit sigma_B / sigma_N = C (D/R)^b",
+            "-",
+            ln_c.exp(),
+        ));
+        out.metrics.push(Metric::checked(
+            "size-law exponent b in sigma_B / sigma_N = C (D/R)^b",
             "-",
             b,
-            s.reference_size_exponent,
+            b_ref,
+            s.size_exponent_tolerance,
         ));
+        let (lo, hi) = (size_pts[0].0, size_pts[size_pts.len() - 1].0);
+        let grid = crate::report::log_grid(lo.min(hi), lo.max(hi), 20);
         out.figures.push(
             Figure::new(
                 "size-effect",
-                "Brazilian strength against specimen resolution",
+                "Brazilian strength over the nominal strength against D/R (thesis Eq. A.2)",
                 ("D/R", "-"),
-                ("sigma_B", "MPa"),
+                ("sigma_B / sigma_N", "-"),
             )
             .log_x()
             .log_y()
             .curve(
-                format!("mean over {n} seeds (fit b = {b:.2})"),
+                format!("mean over {n} seeds"),
                 CurveStyle::Points,
-                size_pts.iter().map(|p| (p.0, p.1 / 1e6)).collect(),
+                size_pts.clone(),
+            )
+            .curve(
+                format!("fit {:.3} (D/R)^{b:.2}", ln_c.exp()),
+                CurveStyle::Line,
+                grid.iter().map(|&r| (r, ln_c.exp() * r.powf(b))).collect(),
+            )
+            .curve(
+                format!("Eq. A.2 with C = {c_ref:.3}: C (D/R)^{b_ref}"),
+                CurveStyle::Dashed,
+                grid.iter().map(|&r| (r, c_ref * r.powf(b_ref))).collect(),
             ),
         );
     }

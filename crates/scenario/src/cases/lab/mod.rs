@@ -1,4 +1,5 @@
-//! The lab cases of the bonded rock (`direct-tension`, `ucs`, `biaxial`, `brazilian`): what
+//! The lab cases of the bonded rock (`direct-tension`, `ucs`, `biaxial`, `brazilian`,
+//! `notched-tension`): what
 //! they share as scenario cases (the `rock` / `rock_file` and `specimen` blocks, their checks,
 //! the specimen file of each seed, the outcome, metrics and series made from the tests).
 //!
@@ -9,6 +10,7 @@
 pub mod biaxial;
 pub mod brazilian;
 pub mod direct_tension;
+pub mod notched_tension;
 pub mod ucs;
 
 use super::CaseContext;
