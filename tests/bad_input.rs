@@ -605,7 +605,7 @@ fn non_finite_set_values_are_refused_with_the_field_and_range() {
     out_of_range(
         "hydrofrac",
         &["setup.injection=Rate(flow_rate_m3_s: NaN, initial_pressure_pa: 6e6)"],
-        &["setup.injection.flow_rate_m3_s", "NaN", "0 ..= 1000"],
+        &["setup.injection.flow_rate_m3_s", "NaN", "(0, 1000]"],
     );
     out_of_range(
         "restitution-wet",

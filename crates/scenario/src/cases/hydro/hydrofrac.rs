@@ -110,6 +110,14 @@ pub struct StartProtocol {
     /// case's start-state check.
     #[serde(default)]
     pub max_start_cracks: u64,
+    /// Largest servo wall speed, as the fraction of the smallest radius a wall may move per
+    /// step, in (0, 0.01] (default 0.002, the lab tests' cap): slower walls confine more gently.
+    #[serde(default = "default_wall_speed")]
+    pub wall_speed_radii_per_step: f64,
+}
+
+fn default_wall_speed() -> f64 {
+    0.002
 }
 
 impl Hydrofrac {
@@ -785,6 +793,12 @@ pub(crate) fn hydrofrac_checks(c: &mut Check, path: &str, s: &Hydrofrac) {
         st.max_steps as f64,
         (1000..=100_000_000).contains(&st.max_steps),
         "1000 ..= 1e8",
+    );
+    c.range(
+        &format!("{at}.wall_speed_radii_per_step"),
+        st.wall_speed_radii_per_step,
+        st.wall_speed_radii_per_step > 0.0 && st.wall_speed_radii_per_step <= 0.01,
+        "(0, 0.01]",
     );
     c.range(
         &format!("{at}.ease_s"),

@@ -23,7 +23,7 @@ use hfdem_hydro::{
 pub use hfdem_lab::{
     arms, crack_axis, extent_along, most_compressive, particle_stresses, tip_speed,
 };
-use hfdem_lab::{bonded_stages, servo_speed_cap, specimen};
+use hfdem_lab::{bonded_stages, specimen};
 use hfdem_specimen::{
     load_or_generate, read_frame, unbalanced_force_ratio, AxisControl, FrameWalls, LoadFrame,
 };
@@ -313,21 +313,24 @@ fn stress_error(state: &State, walls: &FrameWalls, size: DVec2, target: DVec2) -
         .max((r.y / target.y - 1.0).abs())
 }
 
-/// Runs blocks of 50 steps until the unbalanced force ratio is below `ratio` and the wall
-/// stresses are within `tol` of `target` at two block ends in a row (at most `max_steps`);
+/// Runs blocks of 50 steps until the unbalanced force ratio is below `st`'s ratio and the wall
+/// stresses are within its tolerance of `target` at two block ends in a row (at most its
+/// `max_steps`);
 /// returns the steps run, the last ratio and the last stress error, or `None` when the criteria
 /// were not met.
-#[allow(clippy::too_many_arguments)]
 fn equilibrate(
     pipe: &mut Pipeline,
     state: &mut State,
     walls: &FrameWalls,
     size: DVec2,
     target: DVec2,
-    ratio: f64,
-    tol: f64,
-    max_steps: u64,
+    st: &hydrofrac::StartProtocol,
 ) -> Result<(u64, f64, f64, bool), ScenarioError> {
+    let (ratio, tol, max_steps) = (
+        st.unbalanced_force_ratio,
+        st.wall_stress_tolerance,
+        st.max_steps,
+    );
     let first = state.clock.step;
     let mut met = 0;
     let (mut r, mut e) = (f64::NAN, f64::NAN);
@@ -420,7 +423,7 @@ pub fn inject(
     // the fluid starts once the specimen is confined
     pipe.set_enabled(hydro, false);
     let dt = state.clock.dt_s;
-    let max_speed = servo_speed_cap(state.particles.min_radius(), dt);
+    let max_speed = s.start.wall_speed_radii_per_step * state.particles.min_radius() / dt;
     let target = DVec2::new(s.sigma_x_pa, s.sigma_y_pa);
     for axis in 0..2 {
         pipe.get_mut(frame).set(
@@ -441,16 +444,8 @@ pub fn inject(
             target.y / 1e6
         ))
     };
-    let (confine_steps, confine_ratio, confine_err, ok) = equilibrate(
-        &mut pipe,
-        state,
-        &walls,
-        size,
-        target,
-        st.unbalanced_force_ratio,
-        st.wall_stress_tolerance,
-        st.max_steps,
-    )?;
+    let (confine_steps, confine_ratio, confine_err, ok) =
+        equilibrate(&mut pipe, state, &walls, size, target, st)?;
     if !ok {
         return Err(not_met(
             "the confinement",
@@ -477,16 +472,7 @@ pub fn inject(
         while state.clock.time_s - t_ease < st.ease_s {
             run_block(&mut pipe, state, 50)?;
         }
-        let (steps, r, e, ok) = equilibrate(
-            &mut pipe,
-            state,
-            &walls,
-            size,
-            target,
-            st.unbalanced_force_ratio,
-            st.wall_stress_tolerance,
-            st.max_steps,
-        )?;
+        let (steps, r, e, ok) = equilibrate(&mut pipe, state, &walls, size, target, st)?;
         if !ok {
             return Err(not_met("the hold at the start pressure", steps, r, e));
         }
