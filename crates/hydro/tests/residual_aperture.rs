@@ -97,17 +97,12 @@ fn gained_across_broken_edge(broken_aperture_m: f64) -> f64 {
     let v = net.volumes()[da];
     net.set_stored(da, v * (1.0 + 5e6 / 2.2e9));
     let before = net.stored()[db];
+    let domains = net.topology().domain_count();
     state.clock.dt_s = 1e-6;
     net.run(&mut state).unwrap();
     // the same edge, the same two domains: no topology change (the pair still touches)
-    assert_eq!(net.topology().domain_count(), t_count(&state));
+    assert_eq!(net.topology().domain_count(), domains);
     net.stored()[db] - before
-}
-
-fn t_count(state: &State) -> usize {
-    let mut net = PoreNetwork::new(HydroParams::new(FluidParams::default()));
-    net.initialise(state);
-    net.topology().domain_count()
 }
 
 #[test]

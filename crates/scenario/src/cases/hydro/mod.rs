@@ -197,8 +197,6 @@ pub struct Injection {
     pub domains: Vec<DomainView>,
     /// The fluid readout at the end.
     pub readout: HydroReadout,
-    /// Steps of the confinement.
-    pub confine_steps: u64,
     /// Largest disk radius, m.
     pub r_max_m: f64,
     /// Wall time of each stage during the injection, `(name, s)`.
@@ -602,7 +600,6 @@ pub fn inject(
         borehole_radius_m: r_wall,
         domains,
         readout,
-        confine_steps,
         r_max_m: r_max,
         stage_timings,
         injection_steps,
