@@ -7,8 +7,9 @@
 //! two domains on its sides.
 //!
 //! ## Equations (SI, out-of-plane thickness `t = 1 m`)
-//! - Apparent domain volume: `V_d = t (A_polygon - sum_corners theta_v R_v^2 / 2)`, the polygon
-//!   of centres minus the disk sectors inside it, floored at `min_volume_fraction A_polygon t`.
+//! - Apparent domain volume: `V_d = t (A_polygon - sum_corners theta_v R_v^2 / 2 - sum pi R_e^2)`,
+//!   the polygon of centres minus the disk sectors inside it and minus the disks enclosed in it
+//!   without being corners (floaters, small islands), floored at `min_volume_fraction A_polygon t`.
 //! - Channel aperture: intact bond or touching pair `a = w0 F0 / (F0 + F_n)` (closing under the
 //!   compressive normal force `F_n`, `F0 = sigma0 (R_A + R_B) t`: Hazzard et al. 2002 form);
 //!   a broken bond whose disks separated `a = w + gap` while `gap < ratio (R_A + R_B) / 2`,

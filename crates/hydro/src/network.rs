@@ -256,27 +256,56 @@ impl Topology {
         Some(self.role_of(self.rot_he[a + pos]))
     }
 
+    /// The domains with a corner at node `v` (each once per corner).
+    pub fn domains_at(&self, v: u32) -> impl Iterator<Item = u32> + '_ {
+        let (a, b) = (
+            self.rot_start[v as usize] as usize,
+            self.rot_start[v as usize + 1] as usize,
+        );
+        self.rot_he[a..b]
+            .iter()
+            .filter_map(|&h| match self.role_of(h) {
+                FaceRole::Domain(d) => Some(d),
+                _ => None,
+            })
+    }
+
+    /// Number of edges at node `v`.
+    pub fn degree(&self, v: u32) -> u32 {
+        self.rot_start[v as usize + 1] - self.rot_start[v as usize]
+    }
+
+    /// Whether the polygon of domain `d` (its node centres) contains `point`, and its area, m^2.
+    pub fn domain_polygon_contains(&self, position: &[DVec2], d: u32, point: DVec2) -> (bool, f64) {
+        let mut inside = false;
+        let mut area2 = 0.0;
+        for &h in self.domain_half_edges(d) {
+            let a = position[self.origin(h) as usize];
+            let b = position[self.target(h) as usize];
+            area2 += cross(a - point, b - point);
+            if (a.y > point.y) != (b.y > point.y) {
+                let x = a.x + (point.y - a.y) / (b.y - a.y) * (b.x - a.x);
+                if x > point.x {
+                    inside = !inside;
+                }
+            }
+        }
+        (inside, 0.5 * area2)
+    }
+
+    /// The half-edges on the exterior face.
+    pub fn exterior_half_edges(&self) -> impl Iterator<Item = u32> + '_ {
+        (0..self.he_face.len() as u32).filter(|&h| self.role_of(h) == FaceRole::Exterior)
+    }
+
     /// The domain whose polygon (of node centres) contains `point`, the largest if several do
     /// (non-planar corner cases).
     pub fn domain_containing(&self, position: &[DVec2], point: DVec2) -> Option<u32> {
         let mut best: Option<(u32, f64)> = None;
         for d in 0..self.domain_count() as u32 {
-            let hs = self.domain_half_edges(d);
-            let mut inside = false;
-            let mut area2 = 0.0;
-            for &h in hs {
-                let a = position[self.origin(h) as usize];
-                let b = position[self.target(h) as usize];
-                area2 += cross(a - point, b - point);
-                if (a.y > point.y) != (b.y > point.y) {
-                    let x = a.x + (point.y - a.y) / (b.y - a.y) * (b.x - a.x);
-                    if x > point.x {
-                        inside = !inside;
-                    }
-                }
-            }
-            if inside && best.is_none_or(|(_, ar)| area2 > ar) {
-                best = Some((d, area2));
+            let (inside, area) = self.domain_polygon_contains(position, d, point);
+            if inside && best.is_none_or(|(_, ar)| area > ar) {
+                best = Some((d, area));
             }
         }
         best.map(|b| b.0)

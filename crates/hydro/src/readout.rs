@@ -64,6 +64,13 @@ pub struct HydroReadout {
     pub inflow_m3: f64,
     /// Fluid of domains that merged with the exterior (a crack reaching a sealed edge), m^3.
     pub released_m3: f64,
+    /// The borehole fluid among [`Self::released_m3`] (the injected-fluid tracer: the
+    /// borehole's initial fill and everything injected), m^3. The rest is the pore fluid the
+    /// rock held from the start.
+    pub released_injected_m3: f64,
+    /// Particles enclosed in a domain without being part of its walls (floaters and small
+    /// islands), whose disks are taken out of that domain's volume, at the last topology change.
+    pub enclosed_particles: usize,
     /// Fluid stored in the domains at the start, m^3.
     pub initial_stored_m3: f64,
     /// Fluid stored now, m^3.

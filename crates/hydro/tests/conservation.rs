@@ -6,7 +6,10 @@
 use hfdem_bonds::{
     install_bonds, specimen::HexBlock, InstallOptions, ParallelBondParams, ParallelBonds,
 };
-use hfdem_core::{DVec2, Material, Pipeline, Stage, StageKey, StageList, State, TimeStepControl};
+mod common;
+
+use common::{brute_force_contacts, granite};
+use hfdem_core::{DVec2, Pipeline, Stage, StageKey, StageList, State, TimeStepControl};
 use hfdem_hydro::{
     Borehole, BoreholeLoading, Boundaries, Boundary, FluidParams, FluidUpdate, HydroParams,
     PoreFluid, PoreNetwork,
@@ -17,40 +20,10 @@ use proptest::test_runner::{FileFailurePersistence, TestCaseError, TestRunner};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-fn material() -> Material {
-    Material {
-        density_kg_m3: 2630.0,
-        normal_stiffness_n_m: 1.4e10,
-        shear_stiffness_n_m: 5.6e9,
-        friction: 0.5,
-    }
-}
-
-/// Touching pairs by brute force into the contact list (sorted by (i, j)).
-fn contacts(state: &mut State) {
-    let p = &state.particles;
-    let c = &mut state.contacts;
-    *c = Default::default();
-    for i in 0..p.len() {
-        for j in i + 1..p.len() {
-            let d = (p.position[j] - p.position[i]).length();
-            let overlap = p.radius[i] + p.radius[j] - d;
-            if overlap > -0.1 * p.radius[i] {
-                c.i.push(i as u32);
-                c.j.push(j as u32);
-                c.shear_force_n.push(DVec2::ZERO);
-                c.force_on_j_n.push(DVec2::ZERO);
-                c.torque_n_m.push([0.0; 2]);
-                c.overlap_m.push(overlap);
-            }
-        }
-    }
-}
-
 /// A jittered hexagonal cloud whose pairs sit near touching, so that small moves open and
 /// close contacts (domains merge and split).
 fn cloud(rng: &mut ChaCha8Rng, columns: usize, rows: usize, r: f64) -> State {
-    let mut s = State::new(vec![material()]);
+    let mut s = State::new(vec![granite()]);
     HexBlock {
         columns,
         rows,
@@ -142,7 +115,7 @@ fn network_run(c: &NetworkCase) -> Result<NetworkActivity, TestCaseError> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let r = 1e-3;
     let mut state = cloud(&mut rng, 9, 8, r);
-    contacts(&mut state);
+    brute_force_contacts(&mut state, -0.1);
     let centre = state.particles.position.iter().sum::<DVec2>() / state.particles.len() as f64;
     let mut params = HydroParams::new(FluidParams {
         viscosity_pa_s: 10f64.powf(log_mu),
@@ -209,6 +182,17 @@ fn network_run(c: &NetworkCase) -> Result<NetworkActivity, TestCaseError> {
             "step {step}: balance error {:e}",
             out.mass_balance_error()
         );
+        // the released borehole fluid (the tracer, clamped to each domain's store) is part of
+        // the released fluid. (It is not bounded by the borehole's fill plus the injected
+        // volume: the upwind tracer is a diagnostic, not conserved to round-off where drained
+        // inflow mixes in; this case found 1.03e-5 m^3 released against 1.02e-5 ever held.)
+        prop_assert!(
+            out.released_injected_m3 >= 0.0
+                && out.released_injected_m3 <= out.released_m3 * (1.0 + 1e-12) + 1e-300,
+            "step {step}: released borehole fluid {:e} of released {:e}",
+            out.released_injected_m3,
+            out.released_m3
+        );
         for &p in net.pressures() {
             prop_assert!(p.is_finite() && p >= 0.0);
         }
@@ -242,7 +226,7 @@ fn network_run(c: &NetworkCase) -> Result<NetworkActivity, TestCaseError> {
             state.particles.position[i] +=
                 DVec2::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)) * 0.01 * r;
         }
-        contacts(&mut state);
+        brute_force_contacts(&mut state, -0.1);
     }
     prop_assert!(
         rebuilds_seen > 5,
@@ -322,7 +306,7 @@ fn bonded_pipeline(
 /// A bonded hexagonal block with a hole in the middle (the borehole).
 fn holed_block() -> (State, DVec2) {
     let r = 5e-4;
-    let mut s = State::new(vec![material()]);
+    let mut s = State::new(vec![granite()]);
     let block = HexBlock {
         columns: 24,
         rows: 22,

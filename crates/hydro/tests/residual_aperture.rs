@@ -5,23 +5,17 @@
 //! only through that edge once its pair is broken.
 
 use hfdem_bonds::specimen::HexBlock;
-use hfdem_core::{Crack, CrackKind, DVec2, Material, Stage, State};
-use hfdem_hydro::{FaceRole, FluidParams, FluidUpdate, HydroParams, PoreNetwork};
+mod common;
 
-fn material() -> Material {
-    Material {
-        density_kg_m3: 2630.0,
-        normal_stiffness_n_m: 1.4e10,
-        shear_stiffness_n_m: 5.6e9,
-        friction: 0.5,
-    }
-}
+use common::{brute_force_contacts, granite};
+use hfdem_core::{Crack, CrackKind, DVec2, Stage, State};
+use hfdem_hydro::{FaceRole, FluidParams, FluidUpdate, HydroParams, PoreNetwork};
 
 /// A hexagonal block whose neighbours overlap slightly (every neighbour pair is a touching
 /// channel; the contact list is filled by brute force with zero forces).
 fn block() -> State {
     let r = 1e-3;
-    let mut s = State::new(vec![material()]);
+    let mut s = State::new(vec![granite()]);
     HexBlock {
         columns: 6,
         rows: 5,
@@ -33,21 +27,7 @@ fn block() -> State {
     for i in 0..s.particles.len() {
         s.particles.set_radius(i, r * 1.001, 2630.0);
     }
-    let p = &s.particles;
-    let c = &mut s.contacts;
-    for i in 0..p.len() {
-        for j in i + 1..p.len() {
-            let overlap = p.radius[i] + p.radius[j] - (p.position[j] - p.position[i]).length();
-            if overlap > 0.0 {
-                c.i.push(i as u32);
-                c.j.push(j as u32);
-                c.shear_force_n.push(DVec2::ZERO);
-                c.force_on_j_n.push(DVec2::ZERO);
-                c.torque_n_m.push([0.0; 2]);
-                c.overlap_m.push(overlap);
-            }
-        }
-    }
+    brute_force_contacts(&mut s, 0.0);
     s
 }
 

@@ -7,19 +7,13 @@
 use hfdem_bonds::{
     install_bonds, specimen::HexBlock, InstallOptions, ParallelBondParams, ParallelBonds,
 };
-use hfdem_core::{state_fingerprint, DVec2, Material, Pipeline, StageList, State, TimeStepControl};
+mod common;
+
+use common::granite;
+use hfdem_core::{state_fingerprint, DVec2, Pipeline, StageList, State, TimeStepControl};
 use hfdem_hydro::stage::{DOMAIN_CHUNK, EDGE_CHUNK};
 use hfdem_hydro::{Borehole, BoreholeLoading, Boundaries, FluidParams, HydroParams, PoreNetwork};
 use hfdem_particles::{Leapfrog, LinearContact, LinearContactParams};
-
-fn material() -> Material {
-    Material {
-        density_kg_m3: 2630.0,
-        normal_stiffness_n_m: 1.4e10,
-        shear_stiffness_n_m: 5.6e9,
-        friction: 0.5,
-    }
-}
 
 /// What a run ends with: the fingerprint, the cracks, the rebuilds, the edges and domains at
 /// the end, and the steps of each update.
@@ -42,7 +36,7 @@ fn fractured_block(threads: usize, parallel_min_edges: usize, steps: u64) -> Out
         .unwrap();
     pool.install(|| {
         let r = 5e-4;
-        let mut state = State::new(vec![material()]);
+        let mut state = State::new(vec![granite()]);
         let block = HexBlock {
             columns: 30,
             rows: 28,

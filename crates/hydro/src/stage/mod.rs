@@ -22,6 +22,7 @@
 mod forces;
 mod pressure;
 mod topology;
+use topology::EnclosedScratch;
 
 use crate::network::{key_pair, pair_key, FaceRole, Topology, NONE};
 use crate::params::{BoreholeLoading, Boundary, FluidUpdate, HydroParams};
@@ -134,6 +135,9 @@ pub struct PoreNetwork {
     edge_dir: Vec<DVec2>,
     edges: EdgeStatics,
     corners: Corners,
+    /// Per domain: the disk area of the particles enclosed in it without being part of its
+    /// walls (floaters, small islands), m^2; subtracted from its volume.
+    enclosed_solid_m2: Vec<f64>,
     // domains
     stored: Vec<f64>,
     /// Part of `stored` that entered through the borehole (a tracer, upwind-advected).
@@ -149,8 +153,14 @@ pub struct PoreNetwork {
     outflow: f64,
     inflow: f64,
     released: f64,
+    /// The borehole fluid (injected-fluid tracer) among `released`, m^3.
+    released_injected: f64,
+    /// Particles found enclosed in a domain at the last topology change.
+    enclosed_particles: usize,
     initial_stored: f64,
     // scratch
+    /// Scratch of `locate_enclosed_solids`, kept between rebuilds.
+    enclosed_scratch: EnclosedScratch,
     sum_c: Vec<f64>,
     implicit: Vec<bool>,
     saturated: Vec<bool>,
@@ -254,6 +264,7 @@ impl PoreNetwork {
             edge_dir: Vec::new(),
             edges: EdgeStatics::default(),
             corners: Corners::default(),
+            enclosed_solid_m2: Vec::new(),
             stored: Vec::new(),
             injected_store: Vec::new(),
             frac: Vec::new(),
@@ -265,7 +276,10 @@ impl PoreNetwork {
             outflow: 0.0,
             inflow: 0.0,
             released: 0.0,
+            released_injected: 0.0,
+            enclosed_particles: 0,
             initial_stored: 0.0,
+            enclosed_scratch: EnclosedScratch::default(),
             sum_c: Vec::new(),
             implicit: Vec::new(),
             saturated: Vec::new(),
@@ -563,6 +577,8 @@ impl Stage for PoreNetwork {
         r.outflow_m3 = self.outflow;
         r.inflow_m3 = self.inflow;
         r.released_m3 = self.released;
+        r.released_injected_m3 = self.released_injected;
+        r.enclosed_particles = self.enclosed_particles;
         r.initial_stored_m3 = self.initial_stored;
         r.stored_m3 = compensated_sum(&self.stored);
         r.domains = self.stored.len();

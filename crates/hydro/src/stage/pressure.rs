@@ -99,6 +99,7 @@ impl PoreNetwork {
                 self.injected_store[b] += dv;
             } else {
                 self.released += dv;
+                self.released_injected += dv;
             }
             kahan_add(&mut self.injected, &mut self.source_comp[1], dv);
         }

@@ -5,6 +5,32 @@
 
 use super::*;
 
+/// Largest graph component, in particles, that counts as enclosed in a pore when it is not the
+/// one bounded by the exterior (a pore of a dense packing holds a few particles at most).
+const MAX_ENCLOSED_COMPONENT: usize = 32;
+/// Wall nodes nearest to an enclosed particle whose domains are searched for the one holding it.
+const NEAREST_WALL_NODES: usize = 6;
+
+/// Buffers of [`PoreNetwork::locate_enclosed_solids`], reused at every rebuild (a growing
+/// fracture rebuilds the network nearly every step).
+#[derive(Debug, Clone, Default)]
+pub(super) struct EnclosedScratch {
+    /// Union-find parent of each node.
+    comp: Vec<u32>,
+    /// Nodes of each component (at its root).
+    size: Vec<u32>,
+    /// Particles enclosed in a pore, candidates.
+    candidates: Vec<u32>,
+    /// Nodes with edges.
+    walled: Vec<u32>,
+    /// Grid cell starts of `binned` (CSR) and the fill cursor.
+    start: Vec<u32>,
+    fill: Vec<u32>,
+    /// `walled`, sorted by grid cell.
+    binned: Vec<u32>,
+    nearest: Vec<(f64, u32)>,
+}
+
 impl PoreNetwork {
     pub(super) fn refresh_bond_keys(&mut self, state: &State) {
         let b = &state.bonds;
@@ -215,6 +241,148 @@ impl PoreNetwork {
             }
         }
         c.start.push(c.u.len() as u32);
+        self.locate_enclosed_solids(state);
+    }
+
+    /// Finds the particles that sit inside a domain without being part of its walls: those
+    /// without edges (floaters) and those of small components of the graph (islands of at most
+    /// [`MAX_ENCLOSED_COMPONENT`] particles) other than the one bounded by the exterior. Their
+    /// disks are solid, not pore space: the domain around them loses their area (otherwise a
+    /// floater that touches the wall, and so becomes a corner, would shrink the pore volume in
+    /// one step and send its pressure to GPa). The pores inside an island with cycles stay
+    /// domains of their own; the pair overlaps inside an island are ignored (of order 1e-3 of
+    /// its area).
+    fn locate_enclosed_solids(&mut self, state: &State) {
+        let p = &state.particles;
+        let t = &self.topo;
+        let n = p.len();
+        let nd = t.domain_count();
+        self.enclosed_solid_m2.clear();
+        self.enclosed_solid_m2.resize(nd, 0.0);
+        self.enclosed_particles = 0;
+        let EnclosedScratch {
+            comp,
+            size,
+            candidates,
+            walled,
+            start,
+            fill,
+            binned,
+            nearest,
+        } = &mut self.enclosed_scratch;
+        comp.clear();
+        comp.extend(0..n as u32);
+        fn root(c: &mut [u32], mut x: u32) -> u32 {
+            while c[x as usize] != x {
+                c[x as usize] = c[c[x as usize] as usize];
+                x = c[x as usize];
+            }
+            x
+        }
+        for &k in &t.edge_key {
+            let (i, j) = key_pair(k);
+            let (a, b) = (root(comp, i), root(comp, j));
+            if a != b {
+                comp[a.max(b) as usize] = a.min(b);
+            }
+        }
+        let Some(h) = t.exterior_half_edges().next() else {
+            return;
+        };
+        let main = root(comp, t.origin(h));
+        size.clear();
+        size.resize(n, 0);
+        for i in 0..n as u32 {
+            let r = root(comp, i);
+            size[r as usize] += 1;
+        }
+        candidates.clear();
+        for i in 0..n as u32 {
+            let c = root(comp, i);
+            if c != main && size[c as usize] as usize <= MAX_ENCLOSED_COMPONENT {
+                candidates.push(i);
+            }
+        }
+        if candidates.is_empty() {
+            return;
+        }
+        // the wall nodes (nodes with edges) binned on a grid of cells 4 R_max wide
+        walled.clear();
+        walled.extend((0..n as u32).filter(|&v| t.degree(v) > 0));
+        let r_max = p.radius.iter().copied().fold(0.0, f64::max);
+        let h = 4.0 * r_max;
+        let (lo, hi) = walled.iter().fold(
+            (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)),
+            |(lo, hi), &v| {
+                (
+                    lo.min(p.position[v as usize]),
+                    hi.max(p.position[v as usize]),
+                )
+            },
+        );
+        let nx = (((hi.x - lo.x) / h) as usize + 1).max(1);
+        let ny = (((hi.y - lo.y) / h) as usize + 1).max(1);
+        let cell_of = |x: DVec2| -> (usize, usize) {
+            let cx = (((x.x - lo.x) / h).max(0.0) as usize).min(nx - 1);
+            let cy = (((x.y - lo.y) / h).max(0.0) as usize).min(ny - 1);
+            (cx, cy)
+        };
+        start.clear();
+        start.resize(nx * ny + 1, 0);
+        for &v in walled.iter() {
+            let (cx, cy) = cell_of(p.position[v as usize]);
+            start[cy * nx + cx + 1] += 1;
+        }
+        for k in 0..nx * ny {
+            start[k + 1] += start[k];
+        }
+        fill.clone_from(start);
+        binned.clear();
+        binned.resize(walled.len(), 0);
+        for &v in walled.iter() {
+            let (cx, cy) = cell_of(p.position[v as usize]);
+            let c = cy * nx + cx;
+            binned[fill[c] as usize] = v;
+            fill[c] += 1;
+        }
+        for &i in candidates.iter() {
+            let ci = root(comp, i);
+            let x = p.position[i as usize];
+            nearest.clear();
+            let (cx, cy) = cell_of(x);
+            for gy in cy.saturating_sub(1)..(cy + 2).min(ny) {
+                for gx in cx.saturating_sub(1)..(cx + 2).min(nx) {
+                    let c = gy * nx + gx;
+                    for &v in &binned[start[c] as usize..start[c + 1] as usize] {
+                        if root(comp, v) == ci {
+                            continue;
+                        }
+                        let d2 = (p.position[v as usize] - x).length_squared();
+                        if nearest.len() < NEAREST_WALL_NODES || d2 < nearest[nearest.len() - 1].0 {
+                            // ties broken by node index: the same nodes whatever the bin order
+                            let at = nearest.partition_point(|e| (e.0, e.1) <= (d2, v));
+                            nearest.insert(at, (d2, v));
+                            nearest.truncate(NEAREST_WALL_NODES);
+                        }
+                    }
+                }
+            }
+            // the smallest domain around the nearest nodes whose polygon holds the centre
+            let mut best: Option<(u32, f64)> = None;
+            for &(_, v) in nearest.iter() {
+                for d in t.domains_at(v) {
+                    let (inside, area) = t.domain_polygon_contains(&p.position, d, x);
+                    if inside && best.is_none_or(|b| area.abs() < b.1) {
+                        best = Some((d, area.abs()));
+                    }
+                }
+            }
+            if let Some((d, _)) = best {
+                let r = p.radius[i as usize];
+                self.enclosed_solid_m2[d as usize] += std::f64::consts::PI * r * r;
+                self.enclosed_particles += 1;
+            }
+        }
     }
 
     /// Contact points, conductances and domain volumes at the current positions: per edge, then
@@ -318,6 +486,7 @@ impl PoreNetwork {
         const PI: f64 = std::f64::consts::PI;
         let edge_alpha = &self.edge_alpha[..];
         let min_fraction = f.min_volume_fraction;
+        let enclosed = &self.enclosed_solid_m2[..];
         for_chunks(&mut self.volume, DOMAIN_CHUNK, par, |d0, volumes| {
             for (q, volume) in volumes.iter_mut().enumerate() {
                 let d = d0 + q;
@@ -341,7 +510,8 @@ impl PoreNetwork {
                     sectors += theta * cs.half_r2[k];
                 }
                 let area = 0.5 * area2;
-                *volume = (area - sectors).max(min_fraction * area) * BOND_THICKNESS_M;
+                *volume =
+                    (area - sectors - enclosed[d]).max(min_fraction * area) * BOND_THICKNESS_M;
             }
         });
     }
@@ -410,6 +580,7 @@ impl PoreNetwork {
         for od in 0..nold as u32 {
             if opened[od as usize] {
                 self.released += self.stored[od as usize];
+                self.released_injected += self.injected_store[od as usize];
                 continue;
             }
             let r = find(&mut parent, od) as usize;
@@ -439,6 +610,7 @@ impl PoreNetwork {
         for r in 0..groups {
             if parent[r] == r as u32 && last_new[r] == NONE && s_old[r] != 0.0 {
                 self.released += s_old[r];
+                self.released_injected += i_old[r];
             }
         }
         // the borehole: the largest new domain of its group
