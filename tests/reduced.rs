@@ -200,10 +200,11 @@ fn small_block(prefix: &str, tag: &str) -> Vec<String> {
 
 #[test]
 #[ignore = "on the 30 mm block (3.75 borehole diameters wide, the hole 4 disks across) the \
-            fracture lies 17.6 degrees off sigma_max (tolerance 15); breakdown 12.49 MPa against \
-            Hubbert-Willis 11.60 (+7.7 %, within 15 %), no fluid released, no crack before \
-            injection: the block is too small for the orientation check (the default block is \
-            12 hole diameters wide); tests/hydro.rs runs it end to end"]
+            fracture lies 17.6 degrees off sigma_max (tolerance 15); breakdown 12.59 MPa against \
+            Hubbert-Willis 11.60 (+8.6 %, within 15 %), no fluid released, no crack before \
+            injection (December 2026, after the enclosed-particle fix): the block is too small \
+            for the orientation check (the default block is 12 hole diameters wide); \
+            tests/hydro.rs runs it end to end"]
 fn hydrofrac_reduced_passes() {
     let s = run_with_threads(&load("hydrofrac", &refs(&small_block("setup", "hf"))), 2);
     passes("hydrofrac", &s);
@@ -237,9 +238,10 @@ fn hydrofrac_loading_rate_reduced_is_bit_identical_across_thread_counts() {
 
 #[test]
 #[ignore = "the initiation at 1 1/s on the 30 mm block is 13.41 MPa against Kirsch 11.60 MPa \
-            (+15.6 %, tolerance 15 %), unchanged by the equilibrated start (issue 18): the \
-            equilibrium was not the cause; the block's permeable rock (w0 = 1e-7 m) and its 4-disk \
-            hole remain candidates, not yet measured"]
+            (+15.6 %, tolerance 15 %), unchanged by the equilibrated start (issue 18). The hole is \
+            4 disks across, the likely cause: in the 220 mm hydrofrac block (constant rate, \
+            w0 = 0) a 4-disk hole also initiates late (17.0 MPa, +47 %) and an 8-disk hole on \
+            time (11.64, +1.4 %), docs/physics.md#hydraulic-cases"]
 fn hydrofrac_loading_rate_reduced_passes() {
     let s = run_with_threads(
         &load("hydrofrac-loading-rate", &refs(&small_ramp("hl-v"))),

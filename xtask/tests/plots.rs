@@ -185,12 +185,14 @@ fn converge_shows_the_restitution_error_falling_with_the_step() {
     // Without damping the error falls at every level, at about second order.
     let e0: Vec<f64> = rows.iter().map(|r| r[col("e(beta=0) rel_error")]).collect();
     assert!(e0.windows(2).all(|w| w[1] < w[0]), "{e0:?}");
-    let order_line = out
+    // the metric's lines: its errors, its values against the finest level, its orders
+    let lines: Vec<&str> = out
         .lines()
         .filter(|l| l.starts_with("e(beta=0) "))
-        .nth(1)
-        .unwrap_or_else(|| panic!("no order line in\n{out}"));
-    assert!(order_line.contains("0-1: "), "{order_line}");
+        .collect();
+    assert_eq!(lines.len(), 3, "{out}");
+    assert!(lines[1].ends_with("(+0.00e0)"), "{}", lines[1]);
+    assert!(lines[2].contains("0-1: "), "{}", lines[2]);
     assert_eq!(png_size(&dir.join("convergence.png")), (900, 600));
 }
 

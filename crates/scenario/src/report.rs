@@ -734,7 +734,8 @@ impl ConvergenceReport {
     }
 
     /// The report as text: the levels (h, dt, steps, wall time), then for each metric with a
-    /// reference its relative error at every level and the observed order between levels.
+    /// reference its relative error at every level, its value at every level with the relative
+    /// difference from the finest level, and the observed order between levels.
     pub fn table(&self) -> String {
         let mut s = format!(
             "convergence of {} in {} ({} levels)\n{:>5} {:>14} {:>12} {:>10} {:>10}\n",
@@ -760,6 +761,32 @@ impl ConvergenceReport {
             let cells: Vec<String> = e
                 .iter()
                 .map(|e| e.map_or("-".to_string(), |v| format!("{v:.3e}")))
+                .collect();
+            s += &format!("{name:<40} {}\n", cells.join(" "));
+        }
+        // the ladder's own answer: each metric's value, and its change against the finest level
+        // (the converged value a ladder of a physical parameter such as a loading rate is read
+        // against, whatever the reference says)
+        s += &format!(
+            "\n{:<40} value at levels 0..{} / relative difference from level {}\n",
+            "metric",
+            n - 1,
+            n - 1
+        );
+        for name in self.checked_metrics() {
+            let values: Vec<Option<f64>> = (0..n)
+                .map(|k| self.metric(k, &name).map(|m| m.value))
+                .collect();
+            let last = values[n - 1];
+            let cells: Vec<String> = values
+                .iter()
+                .map(|v| match (v, last) {
+                    (Some(v), Some(l)) if l != 0.0 && l.is_finite() && v.is_finite() => {
+                        format!("{v:.4e} ({:+.2e})", v / l - 1.0)
+                    }
+                    (Some(v), _) => format!("{v:.4e} (-)"),
+                    (None, _) => "-".to_string(),
+                })
                 .collect();
             s += &format!("{name:<40} {}\n", cells.join(" "));
         }

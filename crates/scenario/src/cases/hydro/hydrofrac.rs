@@ -111,13 +111,18 @@ pub struct StartProtocol {
     #[serde(default)]
     pub max_start_cracks: u64,
     /// Largest servo wall speed, as the fraction of the smallest radius a wall may move per
-    /// step, in (0, 0.01] (default 0.002, the lab tests' cap): slower walls confine more gently.
+    /// step, in (0, 0.01] (default 1e-4: a wall at speed `v` sends a stress wave `rho c v` into
+    /// the rock, and the lab tests' 0.002 cracked the bonds at the walls).
     #[serde(default = "default_wall_speed")]
     pub wall_speed_radii_per_step: f64,
 }
 
+/// 1e-4 R_min per step: about 0.6 m/s for the `hydrofrac` block (R_min 0.8 mm, dt 1.3e-7 s).
+/// A wall that starts at speed `v` sends a stress wave of `rho c v` into the rock (`c` the P
+/// wave speed, about 1,700 m/s here): 0.6 m/s is 2.7 MPa against the bonds' 10 MPa. The lab
+/// tests' 0.002 (12 m/s, 54 MPa) cracked the bonds at the walls within 60 steps.
 fn default_wall_speed() -> f64 {
-    0.002
+    1e-4
 }
 
 impl Hydrofrac {
@@ -281,6 +286,8 @@ pub struct FractureFigures {
     pub length_m: f64,
     /// Tip-to-tip extent of the wet domains along the fracture, m.
     pub wetted_length_m: f64,
+    /// Tips of the fracture (2: two wings, 1: one).
+    pub tips: usize,
     /// Tip speed, m/s.
     pub speed_m_s: f64,
     /// Arms of the crack pattern (2: one straight fracture).
@@ -326,7 +333,7 @@ pub fn analyse(inj: &Injection) -> FractureFigures {
         axis,
         f64::INFINITY,
     );
-    let wetted = extent_along(
+    let wetted = super::span_along(
         super::wet_domain_centroids(&inj.domains, inj.wet_pressure_pa),
         mean,
         axis,
@@ -362,6 +369,7 @@ pub fn analyse(inj: &Injection) -> FractureFigures {
         angle_to_sigma_max_deg: angle,
         length_m: length,
         wetted_length_m: wetted,
+        tips: super::tips_along(&cracks, centre, axis),
         speed_m_s: tip_speed(&cracks, centre),
         arms: arms(
             &cracks,
@@ -463,9 +471,14 @@ pub fn run(
         f.wetted_length_m * 1e3,
     ));
     m.push(Metric::info(
-        "dry tip zone (per tip)",
+        "dry tip zone (per tip; length minus wetted length over the tips)",
         "mm",
-        0.5 * (f.length_m - f.wetted_length_m).max(0.0) * 1e3,
+        (f.length_m - f.wetted_length_m).max(0.0) / f.tips.max(1) as f64 * 1e3,
+    ));
+    m.push(Metric::info(
+        "tips of the borehole fracture (2: two wings)",
+        "-",
+        f.tips as f64,
     ));
     m.push(Metric::compared(
         "tip speed (thesis: ~0.86 m/s, aligned, low viscosity)",
@@ -516,13 +529,20 @@ pub fn run(
         0.0,
         MASS_BALANCE_TOLERANCE,
     ));
-    // the block is sealed: no fluid may leave it (a crack reaching the walls would release it)
+    // the block is sealed: no borehole fluid may leave it (the injected-fluid tracer; a
+    // fracture reaching the walls would release it). The rock's own pore fluid leaves where a
+    // crack opens a pore at the walls: reported, not judged (the start-state cracks are)
     m.push(Metric::checked(
-        "fluid released through the sealed boundary / injected",
+        "borehole fluid released through the sealed boundary / injected",
         "-",
-        r.released_m3 / r.injected_m3.abs().max(f64::MIN_POSITIVE),
+        r.released_injected_m3 / r.injected_m3.abs().max(f64::MIN_POSITIVE),
         0.0,
         0.0,
+    ));
+    m.push(Metric::info(
+        "pore fluid released through the sealed boundary / injected",
+        "-",
+        (r.released_m3 - r.released_injected_m3) / r.injected_m3.abs().max(f64::MIN_POSITIVE),
     ));
     let [e, i, x] = inj.readout.steps_by_update;
     m.push(Metric::info("fluid steps explicit", "-", e as f64));
@@ -536,6 +556,11 @@ pub fn run(
         "fluid domains at the end",
         "-",
         inj.readout.domains as f64,
+    ));
+    m.push(Metric::info(
+        "particles enclosed in a pore without touching its walls (solid, out of its volume)",
+        "-",
+        inj.readout.enclosed_particles as f64,
     ));
     start_metrics(m, &inj, &s.start);
     // LAMMPS-style breakdown of the injection's wall time by stage
@@ -653,7 +678,7 @@ pub fn run(
             g.time_s,
             g.length_m,
             g.wetted_length_m,
-            0.5 * (g.length_m - g.wetted_length_m).max(0.0)
+            g.dry_tip_m()
         );
     }
     out.files.push(OutputFile {

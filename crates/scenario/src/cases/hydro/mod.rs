@@ -173,6 +173,55 @@ pub struct Growth {
     pub length_m: f64,
     /// Tip-to-tip extent of its wet domains, m.
     pub wetted_length_m: f64,
+    /// Tips of the fracture: 2 with cracks on both sides of the borehole along its axis, 1 for
+    /// a single wing (0 without a fracture).
+    pub tips: usize,
+}
+
+impl Growth {
+    /// The dry (un-wetted) zone per tip, m: the length the wet domains do not reach, shared
+    /// among the tips.
+    pub fn dry_tip_m(&self) -> f64 {
+        (self.length_m - self.wetted_length_m).max(0.0) / self.tips.max(1) as f64
+    }
+}
+
+/// Tips of a fracture of `cracks` along `axis` from a borehole at `centre`: the sides holding
+/// cracks (2 for two wings, 1 for one, 0 for none).
+pub fn tips_along(cracks: &[Crack], centre: DVec2, axis: DVec2) -> usize {
+    let (mut plus, mut minus) = (false, false);
+    for c in cracks {
+        let s = (c.location_m - centre).dot(axis);
+        plus |= s > 0.0;
+        minus |= s < 0.0;
+    }
+    plus as usize + minus as usize
+}
+
+/// Extent along `axis` of the `points` within `band` of the line through `centre`: largest
+/// minus smallest projection (0 without points). Unlike `extent_along`, the centre itself is
+/// not counted: a wet zone on one side of the crack cloud's mean measures its own length.
+pub fn span_along(
+    points: impl Iterator<Item = DVec2>,
+    centre: DVec2,
+    axis: DVec2,
+    band: f64,
+) -> f64 {
+    let normal = DVec2::new(-axis.y, axis.x);
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for p in points {
+        let d = p - centre;
+        if d.dot(normal).abs() <= band {
+            let s = d.dot(axis);
+            lo = lo.min(s);
+            hi = hi.max(s);
+        }
+    }
+    if hi >= lo {
+        hi - lo
+    } else {
+        0.0
+    }
 }
 
 /// What one injection run left.
@@ -506,6 +555,7 @@ pub fn inject(
                 growth.push(fracture_growth(
                     cracks,
                     &member,
+                    centre,
                     &domains,
                     wet_pressure,
                     r_max,
@@ -583,6 +633,7 @@ pub fn inject(
         growth.push(fracture_growth(
             cracks,
             &member,
+            centre,
             &domains,
             wet_pressure,
             r_max,
@@ -617,6 +668,7 @@ const GROWTH_EVERY_SAMPLES: u64 = 10;
 fn fracture_growth(
     cracks: &[Crack],
     member: &[bool],
+    centre: DVec2,
     domains: &[DomainView],
     wet_pressure: f64,
     r_max: f64,
@@ -635,7 +687,7 @@ fn fracture_growth(
         };
     };
     let length = extent_along(frac.iter().map(|c| c.location_m), mean, axis, f64::INFINITY);
-    let wetted = extent_along(
+    let wetted = span_along(
         wet_domain_centroids(domains, wet_pressure),
         mean,
         axis,
@@ -645,6 +697,7 @@ fn fracture_growth(
         time_s: t,
         length_m: length,
         wetted_length_m: wetted,
+        tips: tips_along(&frac, centre, axis),
     }
 }
 
@@ -767,4 +820,54 @@ pub fn stress_map(name: &str, title: String, state: &State) -> MapFigure {
 /// Fingerprint of the final particle state.
 pub fn final_fingerprint(inj: &Injection) -> String {
     state_fingerprint(&inj.state)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn crack_at(x: f64, y: f64) -> Crack {
+        Crack {
+            time_s: 0.0,
+            step: 0,
+            location_m: DVec2::new(x, y),
+            orientation_rad: 0.0,
+            length_m: 1e-3,
+            kind: CrackKind::Tensile,
+            particles: [0, 1],
+            bond: 0,
+            sigma_max_pa: 0.0,
+            tau_max_pa: 0.0,
+        }
+    }
+
+    #[test]
+    fn one_wing_has_one_tip_and_its_wet_span_excludes_the_centre() {
+        let centre = DVec2::ZERO;
+        let axis = DVec2::Y;
+        let wing: Vec<Crack> = (1..=5).map(|k| crack_at(0.0, 0.01 * k as f64)).collect();
+        assert_eq!(tips_along(&wing, centre, axis), 1);
+        let mut both = wing.clone();
+        both.push(crack_at(0.0, -0.02));
+        assert_eq!(tips_along(&both, centre, axis), 2);
+        assert_eq!(tips_along(&[], centre, axis), 0);
+        // wet points from 0.01 to 0.025 below a crack mean at 0.03: a span of 0.015 (counting the
+        // mean, as extent_along does, would give 0.02)
+        let wet = [
+            DVec2::new(0.0, 0.01),
+            DVec2::new(0.0, 0.02),
+            DVec2::new(0.0, 0.025),
+        ];
+        let mean = DVec2::new(0.0, 0.03);
+        let span = span_along(wet.iter().copied(), mean, axis, 1e-3);
+        assert!((span - 0.015).abs() < 1e-12, "span {span}");
+        assert_eq!(span_along(std::iter::empty(), mean, axis, 1e-3), 0.0);
+        let g = Growth {
+            time_s: 0.0,
+            length_m: 0.05,
+            wetted_length_m: 0.03,
+            tips: 1,
+        };
+        assert!((g.dry_tip_m() - 0.02).abs() < 1e-15);
+    }
 }
