@@ -198,6 +198,16 @@ fn small_block(prefix: &str, tag: &str) -> Vec<String> {
     ]
 }
 
+/// The small block for the two sweeps, whose scenarios run on the study's coarse block: the lab
+/// specimens' disks and servo genesis, and the 1 ms easing, as their figures were measured with.
+fn small_sweep_block(tag: &str) -> Vec<String> {
+    let mut sets = small_block("setup.base", tag);
+    sets.push("setup.base.specimen.genesis.radii.min_radius_m=0.8e-3".into());
+    sets.push("setup.base.specimen.genesis.stress_install=Servo".into());
+    sets.push("setup.base.start.ease_s=1e-3".into());
+    sets
+}
+
 #[test]
 #[ignore = "on the 30 mm block (3.75 borehole diameters wide, the hole 4 disks across) the \
             fracture lies 17.6 degrees off sigma_max (tolerance 15); breakdown 12.59 MPa against \
@@ -206,7 +216,12 @@ fn small_block(prefix: &str, tag: &str) -> Vec<String> {
             for the orientation check (the default block is 12 hole diameters wide); \
             tests/hydro.rs runs it end to end"]
 fn hydrofrac_reduced_passes() {
-    let s = run_with_threads(&load("hydrofrac", &refs(&small_block("setup", "hf"))), 2);
+    // the loading the figures above were measured with (the default now starts at 11 MPa and
+    // stops at a 15 % pressure drop)
+    let mut sets = small_block("setup", "hf");
+    sets.push("setup.injection=Rate(flow_rate_m3_s: 8e-4, initial_pressure_pa: 8e6)".into());
+    sets.push("setup.stop_pressure_drop=0.5".into());
+    let s = run_with_threads(&load("hydrofrac", &refs(&sets)), 2);
     passes("hydrofrac", &s);
 }
 
@@ -214,7 +229,9 @@ fn hydrofrac_reduced_passes() {
 fn hydrofrac_viscosity_reduced_passes_on_any_thread_count() {
     // one point (water, w0 = 1e-7 m) on the small block: the sweep judges each point's mass
     // balance over the injected volume (measured 5.8e-12 against 1e-9)
-    let mut sets = small_block("setup.base", "hv");
+    let mut sets = small_sweep_block("hv");
+    sets.push("setup.base.injection=Rate(flow_rate_m3_s: 1e-4, initial_pressure_pa: 6e6)".into());
+    sets.push("setup.base.max_injection_time_s=0.02".into());
     sets.push("setup.viscosities_pa_s=[1e-3]".into());
     sets.push("setup.apertures_m=[1e-7]".into());
     let s = same_bits("hydrofrac-viscosity", &refs(&sets));
@@ -224,7 +241,8 @@ fn hydrofrac_viscosity_reduced_passes_on_any_thread_count() {
 /// One ramp at 1 1/s on the small block, judged against Kirsch as quasi-static (a wave crosses
 /// the 30 mm block in about 8 microseconds; the ramp to Kirsch takes about 1 ms).
 fn small_ramp(tag: &str) -> Vec<String> {
-    let mut sets = small_block("setup.base", tag);
+    let mut sets = small_sweep_block(tag);
+    sets.push("setup.quasi_static_ramp_start_pa=6e6".into());
     sets.push("setup.strain_rates_1_s=[1.0]".into());
     sets.push("setup.quasi_static_max_rate_1_s=1.0".into());
     sets.push("setup.study_judged_max_rate_1_s=0.5".into());

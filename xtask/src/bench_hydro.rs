@@ -135,10 +135,23 @@ pub fn run(threads: &[usize], root: &Path) -> Result<()> {
         .iter()
         .filter_map(|r| r["fluid_over_mechanics"].as_f64())
         .fold(0.0, f64::max);
+    // issue 18's targets (stated for the study's block; the bench times the default case)
     println!(
-        "[{}] fluid stage time / mechanics time, worst row: {worst:.3} (target <= 1)",
-        if worst <= 1.0 { "ok" } else { "MISS" }
+        "[{}] fluid stage time / mechanics time, worst row: {worst:.3} (target <= 0.6)",
+        if worst <= 0.6 { "ok" } else { "MISS" }
     );
+    let speed = |t: u64| {
+        rows.iter()
+            .find(|r| r["threads"].as_u64() == Some(t))
+            .and_then(|r| r["particle_steps_per_s"].as_f64())
+    };
+    if let (Some(one), Some(two)) = (speed(1), speed(2)) {
+        let up = two / one;
+        println!(
+            "[{}] speed-up from 1 to 2 threads: {up:.2} (target >= 1.6)",
+            if up >= 1.6 { "ok" } else { "MISS" }
+        );
+    }
     let prints: Vec<&serde_json::Value> = rows.iter().map(|r| &r["fingerprint"]).collect();
     let same = prints.windows(2).all(|w| w[0] == w[1]);
     println!(

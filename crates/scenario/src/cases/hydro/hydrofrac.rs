@@ -11,7 +11,7 @@
 //! sigma_max.
 
 use super::{
-    arms, crack_axis, crack_map, extent_along, final_fingerprint, fluid_param_checks, inject,
+    arms, crack_axis, extent_along, final_fingerprint, fluid_param_checks, inject,
     injection_checks, stress_map, tensile_strength, tip_speed, update_checks, Injection,
     TensionSource,
 };
@@ -695,14 +695,7 @@ pub fn run(
         name: "cracks.csv".into(),
         text: String::from_utf8(buf).expect("utf-8"),
     });
-    out.maps.push(crack_map(
-        "crack-map",
-        format!(
-            "cracks (tensile blue, shear red), wet domains P >= sigma_min = {} MPa (cyan)",
-            inj.wet_pressure_pa / 1e6
-        ),
-        &inj,
-    ));
+    out.maps.push(super::fracture_map("crack-map", &inj));
     out.maps.push(stress_map(
         "stress-directions",
         "most compressive principal stress direction of each particle".into(),

@@ -17,7 +17,7 @@ use super::hydrofrac::hydrofrac_checks;
 use super::hydrofrac::Hydrofrac;
 use super::hydrofrac::MASS_BALANCE_TOLERANCE;
 use super::hydrofrac::{refused, Field};
-use super::sweeps::{outcome, prepare, run_points};
+use super::sweeps::{outcome, prepare, push_crack_maps, run_points};
 use crate::cases::{Case, CaseContext};
 use crate::error::ScenarioError;
 use crate::format::{Check, Scenario, TopLevel};
@@ -36,6 +36,14 @@ pub struct HydrofracLoadingRate {
     pub strain_rates_1_s: Vec<f64>,
     /// Pressure at the start of each ramp, Pa (0 ..= 1e10).
     pub ramp_start_pa: f64,
+    /// Pressure the ramps of the quasi-static rates (up to `quasi_static_max_rate_1_s`) start
+    /// at, Pa (0 ..= 1e10; default `ramp_start_pa`). The borehole is eased to it and held to
+    /// equilibrium first, so below the initiation it saves run time without moving the
+    /// initiation (a quasi-static loading does not remember its path: `hydrofrac`'s constant
+    /// rate broke down at 14.943 MPa from 8 MPa and 14.942 from 11 MPa). A start above the
+    /// initiation cracks the rock before the ramp, which `start.max_start_cracks` reports.
+    #[serde(default)]
+    pub quasi_static_ramp_start_pa: Option<f64>,
     /// Young's modulus of the rock (the `ucs` case's), Pa (> 0): `dP/dt = E eps_dot`.
     pub young_modulus_pa: f64,
     /// Fracture toughness K_Ic for Kipp et al. (1980), Pa m^0.5 (> 0).
@@ -88,6 +96,14 @@ impl Case for HydrofracLoadingRate {
             (0.0..=1e10).contains(&self.ramp_start_pa),
             "0 ..= 1e10 Pa",
         );
+        if let Some(p) = self.quasi_static_ramp_start_pa {
+            c.range(
+                "setup.quasi_static_ramp_start_pa",
+                p,
+                (0.0..=1e10).contains(&p),
+                "0 ..= 1e10 Pa",
+            );
+        }
         c.positive("setup.young_modulus_pa", self.young_modulus_pa, " Pa");
         c.positive(
             "setup.fracture_toughness_pa_m05",
@@ -150,6 +166,15 @@ pub fn kipp(e: f64, k_ic: f64, rate: f64, density: f64) -> f64 {
     (9.0 * std::f64::consts::PI * e * k_ic * k_ic * rate / (16.0 * n * n * c)).cbrt()
 }
 
+/// The pressure the ramp at `rate` starts from, Pa: `quasi_static_ramp_start_pa` at the
+/// quasi-static rates where it is given, else `ramp_start_pa`.
+fn ramp_start(s: &HydrofracLoadingRate, rate: f64) -> f64 {
+    match s.quasi_static_ramp_start_pa {
+        Some(p) if rate <= s.quasi_static_max_rate_1_s => p,
+        _ => s.ramp_start_pa,
+    }
+}
+
 /// Runs `hydrofrac-loading-rate`.
 pub fn run_loading_rate(
     sc: &Scenario,
@@ -162,17 +187,21 @@ pub fn run_loading_rate(
     for &rate in &s.strain_rates_1_s {
         let mut h = base.clone();
         let dpdt = s.young_modulus_pa * rate;
+        let start_pa = ramp_start(s, rate);
         h.injection = Some(BoreholeLoading::Ramp {
-            start_pa: s.ramp_start_pa,
+            start_pa,
             rate_pa_s: dpdt,
         });
         // time to ramp to 5 x the Kirsch value at the most
-        h.max_injection_time_s =
-            Some((5.0 * kirsch.max(s.ramp_start_pa) - s.ramp_start_pa).max(0.0) / dpdt);
+        h.max_injection_time_s = Some((5.0 * kirsch.max(start_pa) - start_pa).max(0.0) / dpdt);
         cases.push((h, Some(20)));
     }
-    let points = run_points(sc, &cases, ctx)?;
+    let mut points = run_points(sc, &cases, ctx)?;
     let mut out = outcome(&points);
+    push_crack_maps(&mut out, &mut points, |k| {
+        let rate = s.strain_rates_1_s[k];
+        (format!("{rate}-1-s"), format!("{rate} 1/s"))
+    });
     out.metrics.push(Metric::info(
         "T (direct tension, same rock)",
         "MPa",
@@ -223,7 +252,22 @@ pub fn run_loading_rate(
             } else {
                 Metric::compared(name, "-", ours, theirs)
             });
+            // the other reading of the study's "fracturing started at P": a grown fracture
+            // (the stop's cracks), not the first crack; shown, not judged
+            out.metrics.push(Metric::compared(
+                format!("pressure at the stop / Kirsch at {rate} 1/s vs the study's"),
+                "-",
+                p.figures.breakdown_pa / kirsch,
+                theirs,
+            ));
         }
+        // the ramp still rises at the stop: its last pressure is the peak. The study's
+        // "fracturing started at P" may be a grown fracture rather than the first crack
+        out.metrics.push(Metric::info(
+            format!("borehole pressure at the stop at {rate} 1/s"),
+            "MPa",
+            p.figures.breakdown_pa / 1e6,
+        ));
         out.metrics.push(Metric::checked(
             format!("mass balance error over the injected volume at {rate} 1/s"),
             "-",

@@ -729,6 +729,18 @@ fn disks(state: &State) -> Vec<((f64, f64, f64), Colour)> {
         .collect()
 }
 
+/// [`crack_map`] with the hydrofrac cases' title (the crack colours and the wet pressure).
+pub fn fracture_map(name: &str, inj: &Injection) -> MapFigure {
+    crack_map(
+        name,
+        format!(
+            "cracks (tensile blue, shear red), wet domains P >= sigma_min = {} MPa (cyan)",
+            inj.wet_pressure_pa / 1e6
+        ),
+        inj,
+    )
+}
+
 /// The crack map: tensile cracks blue, shear red, the borehole and the wet domains (pressure
 /// at least the closure stress sigma_min, `Injection::wet_pressure_pa`) cyan, disks grey.
 pub fn crack_map(name: &str, title: String, inj: &Injection) -> MapFigure {

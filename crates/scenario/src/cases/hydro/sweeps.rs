@@ -14,7 +14,7 @@ use super::{inject, tensile_strength};
 use crate::cases::CaseContext;
 use crate::error::ScenarioError;
 use crate::format::{Check, Scenario, TopLevel};
-use crate::report::CaseOutcome;
+use crate::report::{CaseOutcome, MapFigure};
 use rayon::prelude::*;
 use std::hash::Hasher;
 
@@ -31,6 +31,9 @@ pub(super) struct Point {
     pub(super) implicit_steps: u64,
     pub(super) dt_s: f64,
     pub(super) dt_bound: String,
+    /// The cracks and wet domains at the point's end (`super::fracture_map`), named by
+    /// [`push_crack_maps`].
+    pub(super) crack_map: MapFigure,
 }
 
 /// Runs `cases` (a prepared `Hydrofrac` each) in parallel; the specimen files exist already.
@@ -64,6 +67,7 @@ pub(super) fn run_points(
                 implicit_steps: i + m,
                 dt_s: inj.state.clock.dt_s,
                 dt_bound: inj.state.clock.dt_bound.clone(),
+                crack_map: super::fracture_map("crack-map", &inj),
             })
         })
         .collect();
@@ -108,6 +112,22 @@ pub(super) fn outcome(points: &[Point]) -> CaseOutcome {
             .map(|p| p.dt_bound.clone())
             .unwrap_or_default(),
         ..Default::default()
+    }
+}
+
+/// Moves each point's crack map into `out` as `crack-map-<label>.png`, its title led by the
+/// label's text: the crack-pattern picture per point of the study's figures.
+pub(super) fn push_crack_maps(
+    out: &mut CaseOutcome,
+    points: &mut [Point],
+    label: impl Fn(usize) -> (String, String),
+) {
+    for (k, p) in points.iter_mut().enumerate() {
+        let (stem, text) = label(k);
+        let mut map = std::mem::take(&mut p.crack_map);
+        map.name = format!("crack-map-{stem}");
+        map.title = format!("{text}: {}", map.title);
+        out.maps.push(map);
     }
 }
 

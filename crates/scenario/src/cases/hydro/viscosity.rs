@@ -6,7 +6,7 @@ use super::hydrofrac::Hydrofrac;
 use super::hydrofrac::MASS_BALANCE_TOLERANCE;
 use super::hydrofrac::{haimson_fairhurst, hubbert_willis};
 use super::hydrofrac::{refused, required, Field};
-use super::sweeps::{outcome, prepare, run_points};
+use super::sweeps::{outcome, prepare, push_crack_maps, run_points};
 use crate::cases::{Case, CaseContext};
 use crate::error::ScenarioError;
 use crate::format::{Check, Scenario, TopLevel};
@@ -111,8 +111,16 @@ pub fn run_viscosity(
             cases.push((h, None));
         }
     }
-    let points = run_points(sc, &cases, ctx)?;
+    let mut points = run_points(sc, &cases, ctx)?;
     let mut out = outcome(&points);
+    let nmu = s.viscosities_pa_s.len();
+    push_crack_maps(&mut out, &mut points, |k| {
+        let (w0, mu) = (s.apertures_m[k / nmu], s.viscosities_pa_s[k % nmu]);
+        (
+            format!("mu-{mu:e}-w0-{w0:e}"),
+            format!("mu = {mu:e} Pa s, w0 = {w0:e} m"),
+        )
+    });
     let (hw, hf) = (hubbert_willis(&base, t), haimson_fairhurst(&base, t));
     out.metrics.push(Metric::info(
         "T (direct tension, same rock)",
