@@ -8,21 +8,31 @@ impl PoreNetwork {
     /// pressure over the disk's arc inside the domain, whose ends are the contact points of the
     /// two channels at that corner; it passes through the centre (no torque) and the forces of a
     /// closed domain sum to zero.
+    ///
+    /// Each particle gathers its corners in increasing corner index and adds them one by one:
+    /// the order, and so the bits, of the scatter over the domains, on any thread count.
     pub(super) fn apply_pressure_forces(&self, state: &mut State) {
         let cs = &self.corners;
+        let (pressure, contact_point) = (&self.pressure[..], &self.contact_point[..]);
+        let par = self.parallel(self.chan_a.len());
         let f = &mut state.particles.force;
-        for d in 0..self.pressure.len() {
-            let pr = self.pressure[d] * BOND_THICKNESS_M;
-            if pr == 0.0 {
-                continue;
+        let n = f.len().min(cs.at.len().saturating_sub(1));
+        for_chunks(&mut f[..n], PARTICLE_CHUNK, par, |i0, forces| {
+            for (q, fi) in forces.iter_mut().enumerate() {
+                let i = i0 + q;
+                for m in cs.at[i] as usize..cs.at[i + 1] as usize {
+                    let pr = pressure[cs.domain[m] as usize] * BOND_THICKNESS_M;
+                    if pr == 0.0 {
+                        continue;
+                    }
+                    let k = cs.of_particle[m] as usize;
+                    let c_in = contact_point[(cs.back[k] >> 1) as usize];
+                    let c_out = contact_point[(cs.out[k] >> 1) as usize];
+                    let s = c_out - c_in;
+                    *fi += pr * DVec2::new(s.y, -s.x);
+                }
             }
-            for k in cs.start[d] as usize..cs.start[d + 1] as usize {
-                let c_in = self.contact_point[(cs.back[k] >> 1) as usize];
-                let c_out = self.contact_point[(cs.out[k] >> 1) as usize];
-                let s = c_out - c_in;
-                f[cs.v[k] as usize] += pr * DVec2::new(s.y, -s.x);
-            }
-        }
+        });
     }
 
     pub(super) fn snapshot(&self, state: &State) -> Vec<DomainView> {

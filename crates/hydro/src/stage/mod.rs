@@ -17,7 +17,10 @@
 //! code on the calling thread, as does any network on a pool of one thread. The global sums stay
 //! sequential: the boundary outflow and inflow (in edge order), the compensated ledger sums, the
 //! borehole source, and the conjugate-gradient solve of the stiff domains (its dot products are
-//! ordered sums over the unknowns); so do the pressure forces on the particles.
+//! ordered sums over the unknowns). The pressure forces run over fixed chunks of
+//! [`PARTICLE_CHUNK`] particles, each particle adding its corners' forces one by one in the
+//! order of the sequential scatter over the domains, so their bits do not depend on the threads
+//! either.
 
 mod forces;
 mod pressure;
@@ -40,6 +43,8 @@ use hfdem_core::{
 pub const EDGE_CHUNK: usize = 256;
 /// Domains per task of the parallel per-domain loops.
 pub const DOMAIN_CHUNK: usize = 128;
+/// Particles per task of the parallel pressure forces.
+pub const PARTICLE_CHUNK: usize = 256;
 /// By default networks with fewer edges run their loops on the calling thread
 /// ([`PoreNetwork::with_parallel_min_edges`] changes it); the result bits are the same either
 /// way. At the `hydrofrac` case's 1,400 edges the pool's start-up and waits cost more than they
@@ -217,6 +222,12 @@ struct Corners {
     back: Vec<u32>,
     out: Vec<u32>,
     half_r2: Vec<f64>,
+    /// Each particle's corners (`of_particle[at[i]..at[i + 1]]`) in increasing corner index,
+    /// that is in the domain-major order of a scatter over the domains, with their domains: the
+    /// pressure forces gather them per particle.
+    at: Vec<u32>,
+    of_particle: Vec<u32>,
+    domain: Vec<u32>,
 }
 
 impl Corners {
@@ -227,6 +238,9 @@ impl Corners {
         self.back.clear();
         self.out.clear();
         self.half_r2.clear();
+        self.at.clear();
+        self.of_particle.clear();
+        self.domain.clear();
     }
 }
 const CG_TOL: f64 = 1e-13;

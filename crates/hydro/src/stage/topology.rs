@@ -241,6 +241,28 @@ impl PoreNetwork {
             }
         }
         c.start.push(c.u.len() as u32);
+        // each particle's corners in increasing corner index (a counting sort over `v`)
+        let np = p.len();
+        c.at.resize(np + 1, 0);
+        for &v in &c.v {
+            c.at[v as usize + 1] += 1;
+        }
+        for i in 0..np {
+            c.at[i + 1] += c.at[i];
+        }
+        c.of_particle.resize(c.v.len(), 0);
+        c.domain.resize(c.v.len(), 0);
+        let fill = &mut self.unknown;
+        fill.clear();
+        fill.extend_from_slice(&c.at[..np]);
+        for d in 0..c.start.len() - 1 {
+            for k in c.start[d]..c.start[d + 1] {
+                let v = c.v[k as usize] as usize;
+                c.of_particle[fill[v] as usize] = k;
+                c.domain[fill[v] as usize] = d as u32;
+                fill[v] += 1;
+            }
+        }
         self.locate_enclosed_solids(state);
     }
 
