@@ -7,8 +7,8 @@
 //!
 //! ## Threads
 //! The per-edge geometry (contact points, edge angles, apertures, conductances), the per-domain
-//! volumes and the per-domain flux sums (the explicit step bound, the fluid moved along the
-//! channels, the net inflows of the active set) run in parallel over fixed chunks of
+//! volumes, the per-domain flux sums (the explicit step bound, the fluid moved along the
+//! channels, the net inflows of the active set) and the pressures from the stores run in parallel over fixed chunks of
 //! [`EDGE_CHUNK`] edges and [`DOMAIN_CHUNK`] domains, on the calling rayon pool. No float sum
 //! crosses a chunk: every edge value is computed from that edge alone, and every domain
 //! *gathers* its channels in increasing edge order, the order in which the sequential scatter

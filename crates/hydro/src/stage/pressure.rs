@@ -5,14 +5,21 @@ use super::*;
 
 impl PoreNetwork {
     pub(super) fn explicit_sweep(&mut self, dt: f64, q_in: f64) {
-        let kf = self.params.fluid.bulk_modulus_pa;
-        for d in 0..self.stored.len() {
-            self.p_flux[d] = self.pressure[d];
-        }
+        self.p_flux.copy_from_slice(&self.pressure);
         self.apply_fluxes(dt, q_in);
-        for d in 0..self.stored.len() {
-            self.pressure[d] = pressure_of(self.stored[d], self.volume[d], kf);
-        }
+        self.pressures_from_stores();
+    }
+
+    /// `P = pressure_of(S, V)` in every domain, in parallel over fixed chunks of domains.
+    pub(super) fn pressures_from_stores(&mut self) {
+        let kf = self.params.fluid.bulk_modulus_pa;
+        let par = self.parallel(self.chan_a.len());
+        let (stored, volume) = (&self.stored[..], &self.volume[..]);
+        for_chunks(&mut self.pressure, DOMAIN_CHUNK, par, |d0, ps| {
+            for (q, p) in ps.iter_mut().enumerate() {
+                *p = pressure_of(stored[d0 + q], volume[d0 + q], kf);
+            }
+        });
     }
 
     /// Moves fluid along every channel with the pressures `p_flux`, and the source.
@@ -169,9 +176,7 @@ impl PoreNetwork {
         self.p_flux.resize(nd, 0.0);
         let mode = self.params.update;
         if let FluidUpdate::Explicit { max_substeps } = mode {
-            for d in 0..nd {
-                self.pressure[d] = pressure_of(self.stored[d], self.volume[d], kf);
-            }
+            self.pressures_from_stores();
             let n = if min_dt.is_finite() {
                 (dt / (safety * min_dt)).ceil().max(1.0)
             } else {
@@ -265,14 +270,23 @@ impl PoreNetwork {
             }
         }
         self.apply_fluxes(dt, q_in);
-        for d in 0..nd {
-            self.pressure[d] = if self.implicit[d] && self.saturated[d] {
-                // the solved pressure; the store carries the solver residual (a mass defect the
-                // next step's right-hand side S^n - V takes up), so mass stays exact
-                self.p_flux[d]
-            } else {
-                pressure_of(self.stored[d], self.volume[d], kf)
-            };
+        {
+            let par = self.parallel(self.chan_a.len());
+            let (implicit, saturated) = (&self.implicit[..], &self.saturated[..]);
+            let (p_flux, stored, volume) = (&self.p_flux[..], &self.stored[..], &self.volume[..]);
+            for_chunks(&mut self.pressure, DOMAIN_CHUNK, par, |d0, ps| {
+                for (q, p) in ps.iter_mut().enumerate() {
+                    let d = d0 + q;
+                    *p = if implicit[d] && saturated[d] {
+                        // the solved pressure; the store carries the solver residual (a mass
+                        // defect the next step's right-hand side S^n - V takes up), so mass
+                        // stays exact
+                        p_flux[d]
+                    } else {
+                        pressure_of(stored[d], volume[d], kf)
+                    };
+                }
+            });
         }
         self.hold_dirichlet(dir_d, dirichlet, kf);
         let used = if n_imp == 0 {
