@@ -74,6 +74,10 @@ pub struct BenchArgs {
     /// target/bench/hydrofrac.json).
     #[arg(long)]
     pub hydrofrac: bool,
+    /// With --hydrofrac: the case to time, `hydrofrac` or `hydrofrac-study` (the study's
+    /// 30 x 60 cm block; writes target/bench/<case>.json).
+    #[arg(long, default_value = "hydrofrac", value_parser = ["hydrofrac", "hydrofrac-study"])]
+    pub hydrofrac_case: String,
     /// With --recording: override the case's settling time in s (default: the full case).
     #[arg(long)]
     pub recording_settle_s: Option<f64>,
@@ -303,7 +307,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
         return recording_overhead(&args);
     }
     if args.hydrofrac {
-        return crate::bench_hydro::run(&args.threads, &workspace_root());
+        return crate::bench_hydro::run(&args.threads, &args.hydrofrac_case, &workspace_root());
     }
     if let Some(c) = &args.child {
         let steps = args.steps.context("--child needs --steps")?;

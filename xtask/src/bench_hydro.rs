@@ -1,10 +1,13 @@
-//! `cargo xtask bench --hydrofrac`: the `hydrofrac` case timed on each thread count, one child
-//! process per row (`cargo xtask run hydrofrac --threads T`). From the case's own LAMMPS-style
+//! `cargo xtask bench --hydrofrac`: the `hydrofrac` case (or, with `--hydrofrac-case
+//! hydrofrac-study`, the study's block) timed on each thread count, one child process per row
+//! (`cargo xtask run <case> --threads T`). From the case's own LAMMPS-style
 //! stage timings of the injection (the confinement and the tension test for T are not timed):
 //! particle-steps/s of the injection, its speed-up over the 1-thread row, domain updates/s of
 //! the fluid stage, each stage's share of the injection's stage time, and the fluid stage's time
-//! over the mechanics' (contact + bonds + integration). The table starts with the CPU model.
-//! Target of the issue: the fluid stage costs no more per step than the mechanics (ratio <= 1).
+//! over the mechanics' (contact + bonds + integration), and the wall time from the start of the
+//! confinement to breakdown. The table starts with the CPU model. Issue 18's targets: fluid /
+//! mechanics <= 0.6, >= 1.6x from 1 to 2 threads, and (study block) confinement to breakdown
+//! in under 5 minutes on 2 threads.
 
 use anyhow::{ensure, Context, Result};
 use std::path::Path;
@@ -21,16 +24,16 @@ fn metric(summary: &serde_json::Value, name: &str) -> Result<f64> {
 }
 
 /// Runs the rows and prints the table; writes target/bench/hydrofrac.json.
-pub fn run(threads: &[usize], root: &Path) -> Result<()> {
+pub fn run(threads: &[usize], case: &str, root: &Path) -> Result<()> {
     let exe = std::env::current_exe().context("locating the xtask executable")?;
     let dir = root.join("target").join("bench");
     std::fs::create_dir_all(&dir)?;
     let mut rows = Vec::new();
     for &t in threads {
-        let out = dir.join(format!("hydrofrac-{t}"));
-        eprintln!("bench: hydrofrac, {t} thread(s) ...");
+        let out = dir.join(format!("{case}-{t}"));
+        eprintln!("bench: {case}, {t} thread(s) ...");
         let status = Command::new(&exe)
-            .args(["run", "hydrofrac", "--threads", &t.to_string(), "--out"])
+            .args(["run", case, "--threads", &t.to_string(), "--out"])
             .arg(&out)
             .stdin(Stdio::null())
             .stdout(Stdio::null())
@@ -40,7 +43,7 @@ pub fn run(threads: &[usize], root: &Path) -> Result<()> {
         // exit 1 is a failed metric, still a timed run
         ensure!(
             status.code().is_some_and(|c| c <= 1),
-            "the hydrofrac run on {t} thread(s) failed ({status})"
+            "the {case} run on {t} thread(s) failed ({status})"
         );
         let text = std::fs::read_to_string(out.join("summary.json"))?;
         let s: serde_json::Value = serde_json::from_str(&text)?;
@@ -50,6 +53,12 @@ pub fn run(threads: &[usize], root: &Path) -> Result<()> {
         let ratio = metric(&s, "fluid stage time / mechanics")?;
         let domains = metric(&s, "domain updates per second")?;
         let fluid_share = metric(&s, "injection wall time share: pore-network")?;
+        // NaN (null in the JSON) when the run had no breakdown
+        let to_breakdown = metric(
+            &s,
+            "wall time from the start of the confinement to breakdown",
+        )
+        .unwrap_or(f64::NAN);
         const SHARE: &str = "injection wall time share: ";
         let shares: serde_json::Map<String, serde_json::Value> = s["metrics"]
             .as_array()
@@ -69,6 +78,7 @@ pub fn run(threads: &[usize], root: &Path) -> Result<()> {
             "domain_updates_per_s_of_fluid_time": domains,
             "fluid_share_of_step": fluid_share,
             "fluid_over_mechanics": ratio,
+            "confinement_to_breakdown_wall_s": to_breakdown,
             "stage_shares": shares,
             "fingerprint": s["fingerprint"],
         }));
@@ -89,7 +99,7 @@ pub fn run(threads: &[usize], root: &Path) -> Result<()> {
         "machine: {cpu}, {cpus} cpu(s) (figures depend on the CPU and its load: compare rows from one machine)"
     );
     println!(
-        "{:>7} {:>9} {:>8} {:>10} {:>14} {:>8} {:>16} {:>11} {:>10}",
+        "{:>7} {:>9} {:>8} {:>10} {:>14} {:>8} {:>16} {:>11} {:>10} {:>13}",
         "threads",
         "particles",
         "steps",
@@ -98,11 +108,12 @@ pub fn run(threads: &[usize], root: &Path) -> Result<()> {
         "speedup",
         "domain upd/s",
         "fluid share",
-        "fluid/mech"
+        "fluid/mech",
+        "breakdown_s"
     );
     for r in &rows {
         println!(
-            "{:>7} {:>9.0} {:>8.0} {:>10.3} {:>14.4e} {:>8.3} {:>16.4e} {:>11.3} {:>10.3}",
+            "{:>7} {:>9.0} {:>8.0} {:>10.3} {:>14.4e} {:>8.3} {:>16.4e} {:>11.3} {:>10.3} {:>13.1}",
             r["threads"],
             r["particles"].as_f64().unwrap_or(f64::NAN),
             r["injection_steps"].as_f64().unwrap_or(f64::NAN),
@@ -114,6 +125,9 @@ pub fn run(threads: &[usize], root: &Path) -> Result<()> {
                 .unwrap_or(f64::NAN),
             r["fluid_share_of_step"].as_f64().unwrap_or(f64::NAN),
             r["fluid_over_mechanics"].as_f64().unwrap_or(f64::NAN),
+            r["confinement_to_breakdown_wall_s"]
+                .as_f64()
+                .unwrap_or(f64::NAN),
         );
     }
     for r in &rows {
@@ -135,7 +149,7 @@ pub fn run(threads: &[usize], root: &Path) -> Result<()> {
         .iter()
         .filter_map(|r| r["fluid_over_mechanics"].as_f64())
         .fold(0.0, f64::max);
-    // issue 18's targets (stated for the study's block; the bench times the default case)
+    // issue 18's targets (stated for the study's block)
     println!(
         "[{}] fluid stage time / mechanics time, worst row: {worst:.3} (target <= 0.6)",
         if worst <= 0.6 { "ok" } else { "MISS" }
@@ -152,17 +166,29 @@ pub fn run(threads: &[usize], root: &Path) -> Result<()> {
             if up >= 1.6 { "ok" } else { "MISS" }
         );
     }
+    if case == "hydrofrac-study" {
+        let two = rows
+            .iter()
+            .find(|r| r["threads"].as_u64() == Some(2))
+            .and_then(|r| r["confinement_to_breakdown_wall_s"].as_f64());
+        if let Some(w) = two {
+            println!(
+                "[{}] confinement to breakdown on 2 threads: {w:.1} s (target < 300 s)",
+                if w < 300.0 { "ok" } else { "MISS" }
+            );
+        }
+    }
     let prints: Vec<&serde_json::Value> = rows.iter().map(|r| &r["fingerprint"]).collect();
     let same = prints.windows(2).all(|w| w[0] == w[1]);
     println!(
-        "[{}] bit-identical hydrofrac result across thread counts",
+        "[{}] bit-identical {case} result across thread counts",
         if same { "ok" } else { "MISS" }
     );
-    let path = dir.join("hydrofrac.json");
+    let path = dir.join(format!("{case}.json"));
     std::fs::write(
         &path,
         serde_json::to_string_pretty(
-            &serde_json::json!({ "case": "hydrofrac", "cpu": cpu, "cpus": cpus, "rows": rows }),
+            &serde_json::json!({ "case": case, "cpu": cpu, "cpus": cpus, "rows": rows }),
         )? + "\n",
     )?;
     println!("wrote {}", path.display());

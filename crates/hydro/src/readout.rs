@@ -89,6 +89,9 @@ pub struct HydroReadout {
     pub min_explicit_dt_s: f64,
     /// Conjugate-gradient iterations of the last step (all active-set passes).
     pub solver_iterations: u32,
+    /// Implicit solves so far done by the sparse Cholesky (conjugate gradients over their
+    /// iteration budget, or within the hold after such a fallback).
+    pub direct_solves: u64,
     /// Topology rebuilds so far.
     pub rebuilds: u64,
     /// Largest domain pressure, Pa.

@@ -1,11 +1,29 @@
-//! Jacobi-preconditioned conjugate gradients for the backward-Euler pressure system.
+//! The backward-Euler pressure system and its two solvers.
 //!
 //! The system `(V_i / K_f) P_i + dt sum_j c_ij (P_i - P_j) = b_i` over the stiff domains is
-//! symmetric positive definite (a network Laplacian plus a positive diagonal), so conjugate
-//! gradients converge; the Jacobi preconditioner takes out the large spread of domain volumes
-//! (a borehole is 10^4 times a pore). The matrix is applied matrix-free from the list of
-//! couplings, which is rebuilt without allocation each step. Kept here rather than taken from a
-//! sparse-algebra crate: the whole solver is this one loop over our own channel list.
+//! symmetric positive definite (a network Laplacian plus a positive diagonal).
+//!
+//! - [`SpdSystem::solve`]: Jacobi-preconditioned conjugate gradients, matrix-free from the list
+//!   of couplings. The Jacobi preconditioner takes out the large spread of domain volumes (a
+//!   borehole is 10^4 times a pore); it is cheap while the diagonal `V / K_f` matters, but when
+//!   `dt c / (V / K_f)` is large (very low viscosity, wide channels) the system is nearly a pure
+//!   Laplacian and the iterations grow with the network's diameter squared.
+//! - [`DirectSolver`]: sparse Cholesky `A = L L^T` with an approximate-minimum-degree ordering
+//!   (faer's supernodal/simplicial factorisation). Its cost does not depend on the conditioning;
+//!   the ordering and symbolic factorisation are kept while the couplings' pattern is unchanged,
+//!   and only the numeric factorisation is redone each solve. Sequential, so its bits do not
+//!   depend on the thread count.
+//!
+//! The stage (`stage::pressure`) tries conjugate gradients within an iteration budget and falls
+//! back to the direct solve.
+
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::linalg::cholesky::llt::factor::LltRegularization;
+use faer::sparse::linalg::cholesky::{
+    factorize_symbolic_cholesky, CholeskySymbolicParams, SymbolicCholesky, SymmetricOrdering,
+};
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
+use faer::{Conj, MatMut, Par, Side};
 
 /// A symmetric system `A x = b` given by its diagonal and off-diagonal couplings
 /// `A_ab = A_ba = -w`.
@@ -105,6 +123,159 @@ impl SpdSystem {
     }
 }
 
+/// Why the direct solve failed.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum DirectError {
+    /// The matrix is not numerically positive definite.
+    NotPositiveDefinite,
+    /// The symbolic analysis failed (out of memory or index overflow).
+    Symbolic(String),
+}
+
+/// Sparse Cholesky solver of an [`SpdSystem`], keeping the ordering, the symbolic factorisation
+/// and all buffers between solves while the couplings' pattern stays the same.
+#[derive(Default)]
+pub struct DirectSolver {
+    /// The couplings' `(a, b)` of the last analysed system, in their order.
+    pairs: Vec<(u32, u32)>,
+    n: usize,
+    /// Upper triangle (diagonal included) in compressed columns.
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+    values: Vec<f64>,
+    /// Value slot of each coupling (input order) and of each diagonal entry.
+    coupling_slot: Vec<usize>,
+    diag_slot: Vec<usize>,
+    symbolic: Option<SymbolicCholesky<usize>>,
+    l_values: Vec<f64>,
+    mem: Option<MemBuffer>,
+    /// Symbolic analyses done (pattern changes).
+    pub analyses: u64,
+}
+
+impl std::fmt::Debug for DirectSolver {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("DirectSolver")
+            .field("n", &self.n)
+            .field("couplings", &self.pairs.len())
+            .field("analyses", &self.analyses)
+            .finish()
+    }
+}
+
+impl DirectSolver {
+    /// Builds the compressed upper triangle of `sys`'s pattern, its value slots and the
+    /// symbolic factorisation.
+    fn analyse(&mut self, sys: &SpdSystem) -> Result<(), DirectError> {
+        let n = sys.diag.len();
+        self.n = n;
+        self.pairs.clear();
+        self.pairs
+            .extend(sys.couplings.iter().map(|&(a, b, _)| (a, b)));
+        // entries per column j: the diagonal, then every coupling whose larger index is j
+        let mut entries: Vec<(usize, usize, usize)> = Vec::with_capacity(n + self.pairs.len());
+        for j in 0..n {
+            entries.push((j, j, usize::MAX));
+        }
+        for (k, &(a, b)) in self.pairs.iter().enumerate() {
+            let (lo, hi) = if a < b { (a, b) } else { (b, a) };
+            entries.push((hi as usize, lo as usize, k));
+        }
+        entries.sort_unstable();
+        self.col_ptr.clear();
+        self.col_ptr.resize(n + 1, 0);
+        self.row_idx.clear();
+        self.coupling_slot.clear();
+        self.coupling_slot.resize(self.pairs.len(), 0);
+        self.diag_slot.clear();
+        self.diag_slot.resize(n, 0);
+        let mut last = (usize::MAX, usize::MAX);
+        for &(col, row, k) in &entries {
+            if (col, row) != last {
+                self.row_idx.push(row);
+                self.col_ptr[col + 1] = self.row_idx.len();
+                last = (col, row);
+            }
+            let slot = self.row_idx.len() - 1;
+            if k == usize::MAX {
+                self.diag_slot[col] = slot;
+            } else {
+                self.coupling_slot[k] = slot;
+            }
+        }
+        for j in 0..n {
+            self.col_ptr[j + 1] = self.col_ptr[j + 1].max(self.col_ptr[j]);
+        }
+        self.values.clear();
+        self.values.resize(self.row_idx.len(), 0.0);
+        let pattern =
+            SymbolicSparseColMatRef::new_checked(n, n, &self.col_ptr, None, &self.row_idx);
+        let symbolic = factorize_symbolic_cholesky(
+            pattern,
+            Side::Upper,
+            SymmetricOrdering::Amd,
+            CholeskySymbolicParams::default(),
+        )
+        .map_err(|e| DirectError::Symbolic(format!("{e:?}")))?;
+        self.l_values.clear();
+        self.l_values.resize(symbolic.len_val(), 0.0);
+        let req = StackReq::any_of(&[
+            symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()),
+            symbolic.solve_in_place_scratch::<f64>(1, Par::Seq),
+        ]);
+        self.mem = Some(MemBuffer::new(req));
+        self.symbolic = Some(symbolic);
+        self.analyses += 1;
+        Ok(())
+    }
+
+    /// Solves `sys` into `x` (its guess is not used). The analysis is redone only when the
+    /// number of unknowns or the couplings' `(a, b)` sequence changed.
+    pub fn solve(&mut self, sys: &SpdSystem, x: &mut [f64]) -> Result<(), DirectError> {
+        let same = self.symbolic.is_some()
+            && self.n == sys.diag.len()
+            && self.pairs.len() == sys.couplings.len()
+            && self
+                .pairs
+                .iter()
+                .zip(&sys.couplings)
+                .all(|(p, c)| p.0 == c.0 && p.1 == c.1);
+        if !same {
+            self.analyse(sys)?;
+        }
+        self.values.fill(0.0);
+        for (j, &d) in sys.diag.iter().enumerate() {
+            self.values[self.diag_slot[j]] += d;
+        }
+        for (k, &(_, _, w)) in sys.couplings.iter().enumerate() {
+            self.values[self.coupling_slot[k]] -= w;
+        }
+        let (Some(symbolic), Some(mem)) = (&self.symbolic, &mut self.mem) else {
+            unreachable!("analysed above");
+        };
+        let n = self.n;
+        let pattern =
+            SymbolicSparseColMatRef::new_checked(n, n, &self.col_ptr, None, &self.row_idx);
+        let a = SparseColMatRef::new(pattern, &self.values);
+        let stack = MemStack::new(mem);
+        let llt = symbolic
+            .factorize_numeric_llt(
+                &mut self.l_values,
+                a,
+                Side::Upper,
+                LltRegularization::default(),
+                Par::Seq,
+                stack,
+                Default::default(),
+            )
+            .map_err(|_| DirectError::NotPositiveDefinite)?;
+        x.copy_from_slice(&sys.rhs);
+        let rhs = MatMut::from_column_major_slice_mut(x, n, 1);
+        llt.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, MemStack::new(mem));
+        Ok(())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -138,5 +309,92 @@ mod tests {
                     <= 1e-9 * s.diag[i] * x.iter().fold(1.0f64, |m, v| m.max(v.abs()))
             );
         }
+    }
+
+    /// A 2D grid network with a tiny diagonal (the low-viscosity limit) and a duplicated
+    /// coupling: the direct solve satisfies the system to round-off, agrees with conjugate
+    /// gradients, and reuses its analysis while the pattern is unchanged.
+    #[test]
+    fn direct_solve_matches_conjugate_gradients_on_a_stiff_grid() {
+        let (nx, ny) = (30usize, 20usize);
+        let n = nx * ny;
+        let mut s = SpdSystem::default();
+        s.reset(n);
+        for i in 0..n {
+            s.diag[i] = 1e-16 * (1.0 + (i % 7) as f64);
+        }
+        let link = |s: &mut SpdSystem, a: usize, b: usize, w: f64| {
+            s.couplings.push((a as u32, b as u32, w));
+            s.diag[a] += w;
+            s.diag[b] += w;
+        };
+        for y in 0..ny {
+            for x in 0..nx {
+                let i = y * nx + x;
+                let w = 1e-9 * (1.0 + ((x * 3 + y * 5) % 11) as f64);
+                if x + 1 < nx {
+                    link(&mut s, i, i + 1, w);
+                }
+                if y + 1 < ny {
+                    link(&mut s, i + nx, i, w);
+                }
+            }
+        }
+        // two channels between the same pair of domains
+        link(&mut s, 0, 1, 2e-9);
+        for i in 0..n {
+            s.rhs[i] = ((i as f64) * 0.37).sin() * 1e-12;
+        }
+        let mut direct = DirectSolver::default();
+        let mut x = vec![0.0; n];
+        direct.solve(&s, &mut x).unwrap();
+        let mut y = vec![0.0; n];
+        SpdSystem::apply(&s.diag, &s.couplings, &x, &mut y);
+        let xm = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for i in 0..n {
+            assert!(
+                (y[i] - s.rhs[i]).abs() <= 1e-10 * s.diag[i] * xm,
+                "residual {} at {i}",
+                y[i] - s.rhs[i]
+            );
+        }
+        let mut xc = vec![0.0; n];
+        s.solve(&mut xc, 1e-13, 1.0, 100 * n).unwrap();
+        for i in 0..n {
+            assert!((xc[i] - x[i]).abs() <= 1e-9 * xm, "{} vs {}", xc[i], x[i]);
+        }
+        // new values, same pattern: no new analysis, the new solution
+        for c in &mut s.couplings {
+            c.2 *= 2.0;
+        }
+        for i in 0..n {
+            s.diag[i] *= 2.0;
+        }
+        let mut x2 = vec![0.0; n];
+        direct.solve(&s, &mut x2).unwrap();
+        assert_eq!(direct.analyses, 1);
+        for i in 0..n {
+            assert!((x2[i] - 0.5 * x[i]).abs() <= 1e-9 * xm);
+        }
+        // a changed pattern is analysed again
+        s.couplings.pop();
+        s.diag[0] -= 4e-9;
+        s.diag[1] -= 4e-9;
+        direct.solve(&s, &mut x2).unwrap();
+        assert_eq!(direct.analyses, 2);
+    }
+
+    #[test]
+    fn direct_solve_rejects_an_indefinite_matrix() {
+        let mut s = SpdSystem::default();
+        s.reset(2);
+        s.diag[0] = 1.0;
+        s.diag[1] = 1.0;
+        s.couplings.push((0, 1, 2.0));
+        let mut x = vec![0.0; 2];
+        assert_eq!(
+            DirectSolver::default().solve(&s, &mut x),
+            Err(DirectError::NotPositiveDefinite)
+        );
     }
 }

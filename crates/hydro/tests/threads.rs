@@ -2,7 +2,8 @@
 //! by a borehole pressure ramp (bonds break, the network is rebuilt, domains merge) run on 1, 2
 //! and 3 threads ends in the same whole-state fingerprint. On 1 thread the fluid stage runs its
 //! loops on the calling thread; on 2 and 3 threads it is told to run them in parallel whatever
-//! the size (`with_parallel_min_edges(0)`), over several chunks of edges and of domains.
+//! the size (`with_parallel_min_edges(0)`), over several chunks of edges and of domains. A
+//! sealed block at mu = 1e-9 Pa s checks the same for the sparse-Cholesky solves.
 
 use hfdem_bonds::{
     install_bonds, specimen::HexBlock, InstallOptions, ParallelBondParams, ParallelBonds,
@@ -24,12 +25,19 @@ struct Outcome {
     edges: usize,
     domains: usize,
     steps_by_update: [u64; 3],
+    direct_solves: u64,
 }
 
 /// A 30 x 28 bonded hexagonal block with a hole in the middle, loaded by a fast borehole
-/// pressure ramp with a drained outer edge, `steps` steps on `threads` threads; the fluid
+/// pressure ramp with the given outer edge, `steps` steps on `threads` threads; the fluid
 /// stage's loops go to the pool from `parallel_min_edges` edges on.
-fn fractured_block(threads: usize, parallel_min_edges: usize, steps: u64) -> Outcome {
+fn fractured_block(
+    threads: usize,
+    parallel_min_edges: usize,
+    steps: u64,
+    fluid: FluidParams,
+    boundaries: Boundaries,
+) -> Outcome {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -62,11 +70,8 @@ fn fractured_block(threads: usize, parallel_min_edges: usize, steps: u64) -> Out
             },
         )
         .unwrap();
-        let mut params = HydroParams::new(FluidParams {
-            initial_aperture_m: 1e-6,
-            ..FluidParams::default()
-        });
-        params.boundaries = Boundaries::drained(0.0);
+        let mut params = HydroParams::new(fluid);
+        params.boundaries = boundaries;
         params.borehole = Some(Borehole {
             centre_m: centre,
             loading: BoreholeLoading::Ramp {
@@ -105,14 +110,23 @@ fn fractured_block(threads: usize, parallel_min_edges: usize, steps: u64) -> Out
             edges: stage.topology().edge_count(),
             domains: stage.topology().domain_count(),
             steps_by_update: out.steps_by_update,
+            direct_solves: out.direct_solves,
         }
     })
+}
+
+/// Water in a rock with `w0 = 1e-6 m`.
+fn permeable() -> FluidParams {
+    FluidParams {
+        initial_aperture_m: 1e-6,
+        ..FluidParams::default()
+    }
 }
 
 #[test]
 fn fractured_block_gives_the_same_bits_on_1_2_and_3_threads() {
     let steps = 1600;
-    let one = fractured_block(1, usize::MAX, steps);
+    let one = fractured_block(1, usize::MAX, steps, permeable(), Boundaries::drained(0.0));
     eprintln!(
         "1 thread: {} cracks, {} rebuilds, {} edges, {} domains, updates e/i/m {:?}, {}",
         one.cracks, one.rebuilds, one.edges, one.domains, one.steps_by_update, one.fingerprint
@@ -126,11 +140,37 @@ fn fractured_block_gives_the_same_bits_on_1_2_and_3_threads() {
         one.domains
     );
     for threads in [2, 3] {
-        let other = fractured_block(threads, 0, steps);
+        let other = fractured_block(threads, 0, steps, permeable(), Boundaries::drained(0.0));
         assert_eq!(
             other.fingerprint, one.fingerprint,
             "{threads} threads: {} cracks, {} rebuilds",
             other.cracks, other.rebuilds
         );
     }
+}
+
+/// At mu = 1e-9 Pa s and `w0 = 1e-5 m` in a sealed block the implicit system is nearly a pure network Laplacian:
+/// conjugate gradients exceed their budget and the sparse Cholesky takes over. Mass is still
+/// conserved to round-off and the bits do not depend on the thread count.
+#[test]
+fn stiff_network_solved_by_the_sparse_cholesky_gives_the_same_bits_on_1_and_2_threads() {
+    let steps = 400;
+    let fluid = FluidParams {
+        viscosity_pa_s: 1e-9,
+        initial_aperture_m: 1e-5,
+        ..FluidParams::default()
+    };
+    let one = fractured_block(1, usize::MAX, steps, fluid.clone(), Boundaries::sealed());
+    eprintln!(
+        "1 thread: {} cracks, {} direct solves, updates e/i/m {:?}, {}",
+        one.cracks, one.direct_solves, one.steps_by_update, one.fingerprint
+    );
+    assert!(
+        one.direct_solves >= steps / 4,
+        "only {} of {steps} steps solved directly",
+        one.direct_solves
+    );
+    let two = fractured_block(2, 0, steps, fluid, Boundaries::sealed());
+    assert_eq!(two.fingerprint, one.fingerprint);
+    assert_eq!(two.direct_solves, one.direct_solves);
 }

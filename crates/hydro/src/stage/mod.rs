@@ -30,7 +30,7 @@ use topology::EnclosedScratch;
 use crate::network::{key_pair, pair_key, FaceRole, Topology, NONE};
 use crate::params::{BoreholeLoading, Boundary, FluidUpdate, HydroParams};
 use crate::readout::{DomainView, HydroReadout, PoreFluid, UpdateUsed};
-use crate::solve::SpdSystem;
+use crate::solve::{DirectSolver, SpdSystem};
 use rayon::prelude::*;
 
 use hfdem_core::{
@@ -174,6 +174,11 @@ pub struct PoreNetwork {
     gain: Vec<f64>,
     x: Vec<f64>,
     system: SpdSystem,
+    /// Sparse Cholesky of the implicit system, used when conjugate gradients exceed
+    /// [`CG_BUDGET`] iterations.
+    direct: DirectSolver,
+    /// Solves left that go straight to the direct solver after a fallback.
+    direct_hold: u32,
     last_min_dt: f64,
     /// Networks with fewer edges run the chunked loops on the calling thread.
     parallel_min_edges: usize,
@@ -244,6 +249,12 @@ impl Corners {
     }
 }
 const CG_TOL: f64 = 1e-13;
+/// Conjugate-gradient iterations tried before the implicit solve falls back to the sparse
+/// Cholesky (about the cost of one factorisation of a few thousand planar-network domains).
+const CG_BUDGET: usize = 200;
+/// After a fallback, this many solves go straight to the direct solver before conjugate
+/// gradients are tried again (the stiffness changes slowly from step to step).
+const DIRECT_HOLD_SOLVES: u32 = 50;
 
 impl PoreNetwork {
     /// A stage with these parameters.
@@ -302,6 +313,8 @@ impl PoreNetwork {
             gain: Vec::new(),
             x: Vec::new(),
             system: SpdSystem::default(),
+            direct: DirectSolver::default(),
+            direct_hold: 0,
             last_min_dt: f64::INFINITY,
             parallel_min_edges: PARALLEL_MIN_EDGES,
         }

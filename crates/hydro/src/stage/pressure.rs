@@ -425,23 +425,38 @@ impl PoreNetwork {
                 (false, false) => {}
             }
         }
-        let max_iter = 20 * n as usize + 200;
-        match sys.solve(&mut self.x, CG_TOL, 1.0, max_iter) {
-            Ok(it) => {
-                for d in 0..nd {
-                    let u = self.unknown[d];
-                    if u != NONE {
-                        self.p_flux[d] = self.x[u as usize];
-                    }
-                }
-                Ok(it)
+        // conjugate gradients within a budget, else (and for a while after) sparse Cholesky
+        if self.direct_hold == 0 {
+            let max_iter = CG_BUDGET.min(20 * n as usize + 200);
+            if let Ok(it) = sys.solve(&mut self.x, CG_TOL, 1.0, max_iter) {
+                self.take_solution();
+                return Ok(it);
             }
-            Err(it) => Err(self.unstable(
+            self.direct_hold = DIRECT_HOLD_SOLVES;
+        }
+        self.direct_hold -= 1;
+        self.readout.direct_solves += 1;
+        match self.direct.solve(&self.system, &mut self.x) {
+            Ok(()) => {
+                self.take_solution();
+                Ok(0)
+            }
+            Err(e) => Err(self.unstable(
                 state,
                 "implicit pressure solve",
-                format!("conjugate gradients did not converge in {it} iterations over {n} domains"),
+                format!("the sparse Cholesky of the {n} stiff domains failed ({e:?}) after conjugate gradients did not converge in {CG_BUDGET} iterations"),
                 "lower the time step safety factor, or raise the viscosity or lower the fluid bulk modulus to make the network less stiff",
             )),
+        }
+    }
+
+    /// Copies the implicit solve's unknowns into `p_flux`.
+    fn take_solution(&mut self) {
+        for d in 0..self.unknown.len() {
+            let u = self.unknown[d];
+            if u != NONE {
+                self.p_flux[d] = self.x[u as usize];
+            }
         }
     }
 }

@@ -304,6 +304,9 @@ pub struct FractureFigures {
     pub pressure_drop: f64,
     /// Pressure at the end over the pressure at breakdown minus 1 (rising: > 0).
     pub final_over_peak: f64,
+    /// Wall time from the start of the confinement to the breakdown sample, s (NaN without a
+    /// breakdown; a run time, not a result).
+    pub breakdown_wall_s: f64,
 }
 
 /// Largest mass-balance error over the injected volume: round-off of the pressure solves
@@ -350,6 +353,10 @@ pub fn analyse(inj: &Injection) -> FractureFigures {
         .iter()
         .map(|p| p.pressure_pa)
         .fold(f64::NEG_INFINITY, f64::max);
+    let peak_wall_s = finite
+        .iter()
+        .find(|p| p.pressure_pa == peak)
+        .map_or(f64::NAN, |p| p.wall_s);
     let rose = peak > first * (1.0 + 1e-3);
     let initiation = inj
         .samples
@@ -383,6 +390,11 @@ pub fn analyse(inj: &Injection) -> FractureFigures {
         cracks_elsewhere: (all.len() - cracks.len()) as u64,
         pressure_drop: (peak - last) / peak,
         final_over_peak: last / peak - 1.0,
+        breakdown_wall_s: if rose && !cracks.is_empty() {
+            peak_wall_s
+        } else {
+            f64::NAN
+        },
     }
 }
 
@@ -553,6 +565,11 @@ pub fn run(
         x as f64,
     ));
     m.push(Metric::info(
+        "implicit solves by the sparse Cholesky (conjugate gradients over budget)",
+        "-",
+        inj.readout.direct_solves as f64,
+    ));
+    m.push(Metric::info(
         "fluid domains at the end",
         "-",
         inj.readout.domains as f64,
@@ -574,6 +591,11 @@ pub fn run(
         "injection wall time in the stages",
         "s",
         total,
+    ));
+    m.push(Metric::info(
+        "wall time from the start of the confinement to breakdown",
+        "s",
+        f.breakdown_wall_s,
     ));
     for (name, t) in &inj.stage_timings {
         m.push(Metric::info(

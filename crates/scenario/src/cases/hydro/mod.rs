@@ -132,6 +132,9 @@ pub struct Sample {
     pub fracture: u64,
     /// Fluid injected, m^3 (t = 1 m).
     pub injected_m3: f64,
+    /// Wall time since the confinement started, s (a run time, not a result: it differs
+    /// between runs and hosts).
+    pub wall_s: f64,
 }
 
 impl Sample {
@@ -491,6 +494,7 @@ pub fn inject(
             target.y / 1e6
         ))
     };
+    let started = std::time::Instant::now();
     let (confine_steps, confine_ratio, confine_err, ok) =
         equilibrate(&mut pipe, state, &walls, size, target, st)?;
     if !ok {
@@ -584,6 +588,7 @@ pub fn inject(
             shear: new.len() as u64 - tensile,
             fracture: fracture_count as u64,
             injected_m3: r.injected_m3,
+            wall_s: started.elapsed().as_secs_f64(),
         });
         if p > peak {
             peak = p;

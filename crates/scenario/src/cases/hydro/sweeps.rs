@@ -34,6 +34,8 @@ pub(super) struct Point {
     /// The cracks and wet domains at the point's end (`super::fracture_map`), named by
     /// [`push_crack_maps`].
     pub(super) crack_map: MapFigure,
+    /// Wall time of the point's run (genesis and tension excluded: they are made before), s.
+    pub(super) wall_s: f64,
 }
 
 /// Runs `cases` (a prepared `Hydrofrac` each) in parallel; the specimen files exist already.
@@ -53,7 +55,9 @@ pub(super) fn run_points(
             let mut c = CaseContext::new(&mut quiet);
             c.base_dir = base_dir.clone();
             c.interrupt = interrupt.clone();
+            let started = std::time::Instant::now();
             let inj = inject(sc, h, *stop, &mut c)?;
+            let wall_s = started.elapsed().as_secs_f64();
             done.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
             let [_, i, m] = inj.readout.steps_by_update;
             Ok(Point {
@@ -68,6 +72,7 @@ pub(super) fn run_points(
                 dt_s: inj.state.clock.dt_s,
                 dt_bound: inj.state.clock.dt_bound.clone(),
                 crack_map: super::fracture_map("crack-map", &inj),
+                wall_s,
             })
         })
         .collect();

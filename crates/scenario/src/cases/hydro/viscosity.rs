@@ -132,7 +132,7 @@ pub fn run_viscosity(
     out.metrics
         .push(Metric::info("Haimson-Fairhurst breakdown", "MPa", hf / 1e6));
     let mut table = String::from(
-        "viscosity_pa_s,w0_m,breakdown_pa,initiation_pa,tensile_cracks,shear_cracks,arms,pressure_drop,angle_to_sigma_max_deg,length_m,wetted_length_m,speed_m_s,implicit_steps,mass_balance_error_over_injected,stopped\n",
+        "viscosity_pa_s,w0_m,breakdown_pa,initiation_pa,tensile_cracks,shear_cracks,arms,pressure_drop,angle_to_sigma_max_deg,length_m,wetted_length_m,speed_m_s,implicit_steps,mass_balance_error_over_injected,steps,wall_s,stopped\n",
     );
     let nmu = s.viscosities_pa_s.len();
     let mut figs = [
@@ -172,7 +172,7 @@ pub fn run_viscosity(
             let mu = s.viscosities_pa_s[k];
             let f = &p.figures;
             table += &format!(
-                "{mu:e},{w0:e},{:e},{:e},{},{},{},{:e},{:e},{:e},{:e},{:e},{},{:e},{}\n",
+                "{mu:e},{w0:e},{:e},{:e},{},{},{},{:e},{:e},{:e},{:e},{:e},{},{:e},{},{:.1},{}\n",
                 f.breakdown_pa,
                 f.initiation_pa,
                 f.tensile,
@@ -185,6 +185,8 @@ pub fn run_viscosity(
                 f.speed_m_s,
                 p.implicit_steps,
                 p.mass_error,
+                p.steps,
+                p.wall_s,
                 crate::report::csv_field(&p.stop)
             );
             curves[0].push((mu, f.breakdown_pa / 1e6));
