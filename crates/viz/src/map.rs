@@ -78,7 +78,9 @@ pub fn render_map(scene: &MapScene, out: &Path, size: (u32, u32)) -> Result<(), 
     } else {
         ("m", 1.0)
     };
-    let fmt = |v: &f64| format_number(v * scale);
+    // Ticks at zero come out as round-off (-1.4e-17): show them as 0.
+    let tiny = 1e-9 * extent(view);
+    let fmt = |v: &f64| format_number(if v.abs() < tiny { 0.0 } else { v * scale });
     chart
         .configure_mesh()
         .disable_mesh()
