@@ -57,6 +57,24 @@ pub struct Crack {
 }
 
 impl Crack {
+    /// A tensile crack of the pair `particles` at `location_m` and `time_s`, `length_m` long,
+    /// along x (orientation 0), with bond index, step and stresses zero: a hand-made crack
+    /// record (tests, cracks read from elsewhere); the bonds stage fills every field.
+    pub fn tensile(location_m: DVec2, length_m: f64, time_s: f64, particles: [u32; 2]) -> Self {
+        Self {
+            time_s,
+            step: 0,
+            location_m,
+            orientation_rad: 0.0,
+            length_m,
+            kind: CrackKind::Tensile,
+            particles,
+            bond: 0,
+            sigma_max_pa: 0.0,
+            tau_max_pa: 0.0,
+        }
+    }
+
     /// The two end points of the crack segment (length [`Crack::length_m`] through the contact
     /// point, along [`Crack::orientation_rad`]), m: for drawing.
     pub fn segment(&self) -> (DVec2, DVec2) {
@@ -185,16 +203,9 @@ mod tests {
 
     fn crack(step: u64, kind: CrackKind) -> Crack {
         Crack {
-            time_s: step as f64 * 1e-6,
             step,
-            location_m: DVec2::ZERO,
-            orientation_rad: 0.0,
-            length_m: 1e-3,
             kind,
-            particles: [0, 1],
-            bond: 0,
-            sigma_max_pa: 0.0,
-            tau_max_pa: 0.0,
+            ..Crack::tensile(DVec2::ZERO, 1e-3, step as f64 * 1e-6, [0, 1])
         }
     }
 

@@ -8,10 +8,9 @@
 //! The pore: the hexagon of the six neighbours of a particle of a touching hexagonal packing,
 //! with that particle shrunk to 0.9 R so that it floats.
 
-use hfdem_bonds::specimen::HexBlock;
 mod common;
 
-use common::{brute_force_contacts, granite};
+use common::{brute_force_contacts, touching_hex_block};
 use hfdem_core::{DVec2, Stage, State};
 use hfdem_hydro::{FluidParams, FluidUpdate, HydroParams, PoreNetwork};
 
@@ -21,18 +20,7 @@ const KF: f64 = 2.2e9;
 /// The block, the index of the floater (the particle nearest the block's centre) and one of
 /// its six neighbours.
 fn block_with_floater() -> (State, usize, usize) {
-    let mut s = State::new(vec![granite()]);
-    HexBlock {
-        columns: 7,
-        rows: 7,
-        radius_m: R,
-        origin: DVec2::ZERO,
-        material: 0,
-    }
-    .push(&mut s, 2630.0);
-    for i in 0..s.particles.len() {
-        s.particles.set_radius(i, R * 1.001, 2630.0);
-    }
+    let mut s = touching_hex_block(7, 7, R);
     let p = &s.particles;
     let centre = p.position.iter().copied().sum::<DVec2>() / p.len() as f64;
     let f = (0..p.len())

@@ -4,29 +4,17 @@
 //! `w0 = 0` no intact channel conducts, so fluid pressurised in one domain reaches the other
 //! only through that edge once its pair is broken.
 
-use hfdem_bonds::specimen::HexBlock;
 mod common;
 
-use common::{brute_force_contacts, granite};
-use hfdem_core::{Crack, CrackKind, DVec2, Stage, State};
+use common::{brute_force_contacts, touching_hex_block};
+use hfdem_core::{Crack, Stage, State};
 use hfdem_hydro::{FaceRole, FluidParams, FluidUpdate, HydroParams, PoreNetwork};
 
 /// A hexagonal block whose neighbours overlap slightly (every neighbour pair is a touching
 /// channel; the contact list is filled by brute force with zero forces).
 fn block() -> State {
     let r = 1e-3;
-    let mut s = State::new(vec![granite()]);
-    HexBlock {
-        columns: 6,
-        rows: 5,
-        radius_m: r,
-        origin: DVec2::ZERO,
-        material: 0,
-    }
-    .push(&mut s, 2630.0);
-    for i in 0..s.particles.len() {
-        s.particles.set_radius(i, r * 1.001, 2630.0);
-    }
+    let mut s = touching_hex_block(6, 5, r);
     brute_force_contacts(&mut s, 0.0);
     s
 }
@@ -62,18 +50,9 @@ fn gained_across_broken_edge(broken_aperture_m: f64) -> f64 {
     assert!(found, "the block has an interior edge");
     let mid = 0.5
         * (state.particles.position[pair.0 as usize] + state.particles.position[pair.1 as usize]);
-    state.cracks.push(Crack {
-        time_s: 0.0,
-        step: 0,
-        location_m: mid,
-        orientation_rad: 0.0,
-        length_m: 2e-3,
-        kind: CrackKind::Tensile,
-        particles: [pair.0, pair.1],
-        bond: 0,
-        sigma_max_pa: 0.0,
-        tau_max_pa: 0.0,
-    });
+    state
+        .cracks
+        .push(Crack::tensile(mid, 2e-3, 0.0, [pair.0, pair.1]));
     let v = net.volumes()[da];
     net.set_stored(da, v * (1.0 + 5e6 / 2.2e9));
     let before = net.stored()[db];

@@ -204,7 +204,6 @@ pub fn most_compressive(t: [f64; 3]) -> (f64, DVec2) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use hfdem_core::CrackKind;
 
     #[test]
     fn r_squared_is_one_on_a_line_and_falls_with_scatter() {
@@ -219,18 +218,7 @@ mod tests {
     }
 
     fn crack(x: f64, y: f64, t: f64) -> Crack {
-        Crack {
-            time_s: t,
-            step: 0,
-            location_m: DVec2::new(x, y),
-            orientation_rad: 0.0,
-            length_m: 1e-3,
-            kind: CrackKind::Tensile,
-            particles: [0, 1],
-            bond: 0,
-            sigma_max_pa: 0.0,
-            tau_max_pa: 0.0,
-        }
+        Crack::tensile(DVec2::new(x, y), 1e-3, t, [0, 1])
     }
 
     fn close(a: f64, b: f64, rel: f64) -> bool {

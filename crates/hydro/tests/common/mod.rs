@@ -13,6 +13,24 @@ pub fn granite() -> Material {
     }
 }
 
+/// A `columns` x `rows` hexagonal block of granite disks of radius `r` whose radii are then
+/// grown by 0.1 %, so every neighbour pair overlaps slightly (touching pairs).
+pub fn touching_hex_block(columns: usize, rows: usize, r: f64) -> State {
+    let mut s = State::new(vec![granite()]);
+    hfdem_bonds::specimen::HexBlock {
+        columns,
+        rows,
+        radius_m: r,
+        origin: DVec2::ZERO,
+        material: 0,
+    }
+    .push(&mut s, 2630.0);
+    for i in 0..s.particles.len() {
+        s.particles.set_radius(i, r * 1.001, 2630.0);
+    }
+    s
+}
+
 /// Replaces the contact list by the pairs whose overlap exceeds `min_overlap_radii` times the
 /// first particle's radius (0: touching pairs; negative: near-touching ones too), found by
 /// brute force in (i, j) order, with zero forces.

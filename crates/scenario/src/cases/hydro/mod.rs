@@ -844,18 +844,7 @@ mod tests {
     use super::*;
 
     fn crack_at(x: f64, y: f64) -> Crack {
-        Crack {
-            time_s: 0.0,
-            step: 0,
-            location_m: DVec2::new(x, y),
-            orientation_rad: 0.0,
-            length_m: 1e-3,
-            kind: CrackKind::Tensile,
-            particles: [0, 1],
-            bond: 0,
-            sigma_max_pa: 0.0,
-            tau_max_pa: 0.0,
-        }
+        Crack::tensile(DVec2::new(x, y), 1e-3, 0.0, [0, 1])
     }
 
     #[test]
