@@ -8,7 +8,7 @@ use hfdem_bonds::{
 };
 mod common;
 
-use common::{brute_force_contacts, granite};
+use common::{brute_force_contacts, granite, hex_block};
 use hfdem_core::{DVec2, Pipeline, Stage, StageKey, StageList, State, TimeStepControl};
 use hfdem_hydro::{
     Borehole, BoreholeLoading, Boundaries, Boundary, FluidParams, FluidUpdate, HydroParams,
@@ -23,15 +23,7 @@ use rand_chacha::ChaCha8Rng;
 /// A jittered hexagonal cloud whose pairs sit near touching, so that small moves open and
 /// close contacts (domains merge and split).
 fn cloud(rng: &mut ChaCha8Rng, columns: usize, rows: usize, r: f64) -> State {
-    let mut s = State::new(vec![granite()]);
-    HexBlock {
-        columns,
-        rows,
-        radius_m: r,
-        origin: DVec2::ZERO,
-        material: 0,
-    }
-    .push(&mut s, 2630.0);
+    let mut s = hex_block(columns, rows, r);
     for i in 0..s.particles.len() {
         let f = 1.0 + rng.random_range(-0.015..0.02);
         s.particles.set_radius(i, r * f, 2630.0);

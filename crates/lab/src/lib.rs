@@ -22,7 +22,7 @@
 //!   between 25 % and 50 % of the peak ([`chord`]), the statistics over seeds ([`mean_std`]),
 //!   the least-squares line ([`fit_line`]) with its [`r_squared`] and the Mohr-Coulomb envelope ([`mohr_coulomb`]);
 //! - the measurements on the crack pattern and the stresses ([`measure`]): the crack cloud's
-//!   principal axis ([`crack_axis`]), extents along it ([`extent_along`]), the arms around a
+//!   principal axis ([`crack_axis`]), extents along it ([`extent_along`], [`span_along`]), the arms around a
 //!   borehole ([`arms`]), the tip speed ([`tip_speed`]), the per-particle stress tensors
 //!   ([`particle_stresses`]) and their most compressive principal stress ([`most_compressive`]).
 //!
@@ -54,7 +54,7 @@ pub use brazilian::{
 };
 pub use measure::{
     arms, chord, crack_axis, extent_along, fit_line, mean_std, mohr_coulomb, most_compressive,
-    particle_stresses, r_squared, tip_speed,
+    particle_stresses, r_squared, span_along, tip_speed,
 };
 pub use notch::{cut_bonds_along, notched_tension, sent_factor, NotchedResult};
 pub use procedures::{

@@ -97,16 +97,16 @@ pub fn crack_axis(cracks: &[Crack]) -> Option<(DVec2, DVec2, f64)> {
     Some((axis, mean, to_vertical))
 }
 
-/// Tip-to-tip extent of points along `axis` through `centre`, taking only the points within
-/// `band` of the axis line.
-pub fn extent_along(
+/// Smallest and largest projection on `axis` (from `centre`) of the `points` within `band` of
+/// the axis line; `None` without such points.
+fn projected_range(
     points: impl Iterator<Item = DVec2>,
     centre: DVec2,
     axis: DVec2,
     band: f64,
-) -> f64 {
+) -> Option<(f64, f64)> {
     let normal = DVec2::new(-axis.y, axis.x);
-    let (mut lo, mut hi) = (0.0f64, 0.0f64);
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for p in points {
         let d = p - centre;
         if d.dot(normal).abs() <= band {
@@ -115,7 +115,30 @@ pub fn extent_along(
             hi = hi.max(s);
         }
     }
-    hi - lo
+    (hi >= lo).then_some((lo, hi))
+}
+
+/// Tip-to-tip extent of points along `axis` through `centre`, taking only the points within
+/// `band` of the axis line; the centre counts as a point (a one-sided cloud measures from it).
+pub fn extent_along(
+    points: impl Iterator<Item = DVec2>,
+    centre: DVec2,
+    axis: DVec2,
+    band: f64,
+) -> f64 {
+    projected_range(points, centre, axis, band).map_or(0.0, |(lo, hi)| hi.max(0.0) - lo.min(0.0))
+}
+
+/// Extent along `axis` of the `points` within `band` of the line through `centre`: largest
+/// minus smallest projection (0 without points). Unlike [`extent_along`], the centre itself is
+/// not counted: a wet zone on one side of the crack cloud's mean measures its own length.
+pub fn span_along(
+    points: impl Iterator<Item = DVec2>,
+    centre: DVec2,
+    axis: DVec2,
+    band: f64,
+) -> f64 {
+    projected_range(points, centre, axis, band).map_or(0.0, |(lo, hi)| hi - lo)
 }
 
 /// Arms of the crack pattern around the borehole: contiguous groups of 15-degree sectors

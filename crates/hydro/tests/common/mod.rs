@@ -13,9 +13,9 @@ pub fn granite() -> Material {
     }
 }
 
-/// A `columns` x `rows` hexagonal block of granite disks of radius `r` whose radii are then
-/// grown by 0.1 %, so every neighbour pair overlaps slightly (touching pairs).
-pub fn touching_hex_block(columns: usize, rows: usize, r: f64) -> State {
+/// A `columns` x `rows` hexagonal block of touching granite disks of radius `r` from the
+/// origin.
+pub fn hex_block(columns: usize, rows: usize, r: f64) -> State {
     let mut s = State::new(vec![granite()]);
     hfdem_bonds::specimen::HexBlock {
         columns,
@@ -25,6 +25,13 @@ pub fn touching_hex_block(columns: usize, rows: usize, r: f64) -> State {
         material: 0,
     }
     .push(&mut s, 2630.0);
+    s
+}
+
+/// [`hex_block`] with the radii grown by 0.1 %, so every neighbour pair overlaps slightly
+/// (touching pairs).
+pub fn touching_hex_block(columns: usize, rows: usize, r: f64) -> State {
+    let mut s = hex_block(columns, rows, r);
     for i in 0..s.particles.len() {
         s.particles.set_radius(i, r * 1.001, 2630.0);
     }

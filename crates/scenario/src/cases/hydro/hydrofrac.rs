@@ -12,8 +12,8 @@
 
 use super::{
     arms, crack_axis, extent_along, final_fingerprint, fluid_param_checks, inject,
-    injection_checks, stress_map, tensile_strength, tip_speed, update_checks, Injection,
-    TensionSource,
+    injection_checks, span_along, stress_map, tensile_strength, tip_speed, update_checks,
+    Injection, TensionSource,
 };
 use crate::cases::lab::{lab_checks, specimen_checks, LabSpecimens, Rock};
 use crate::cases::{Case, CaseContext};
@@ -336,7 +336,7 @@ pub fn analyse(inj: &Injection) -> FractureFigures {
         axis,
         f64::INFINITY,
     );
-    let wetted = super::span_along(
+    let wetted = span_along(
         super::wet_domain_centroids(&inj.domains, inj.wet_pressure_pa),
         mean,
         axis,

@@ -21,7 +21,7 @@ use hfdem_hydro::{
     Borehole, BoreholeLoading, Boundaries, DomainView, HydroParams, HydroReadout, PoreNetwork,
 };
 pub use hfdem_lab::{
-    arms, crack_axis, extent_along, most_compressive, particle_stresses, tip_speed,
+    arms, crack_axis, extent_along, most_compressive, particle_stresses, span_along, tip_speed,
 };
 use hfdem_lab::{bonded_stages, specimen};
 use hfdem_specimen::{
@@ -199,32 +199,6 @@ pub fn tips_along(cracks: &[Crack], centre: DVec2, axis: DVec2) -> usize {
         minus |= s < 0.0;
     }
     plus as usize + minus as usize
-}
-
-/// Extent along `axis` of the `points` within `band` of the line through `centre`: largest
-/// minus smallest projection (0 without points). Unlike `extent_along`, the centre itself is
-/// not counted: a wet zone on one side of the crack cloud's mean measures its own length.
-pub fn span_along(
-    points: impl Iterator<Item = DVec2>,
-    centre: DVec2,
-    axis: DVec2,
-    band: f64,
-) -> f64 {
-    let normal = DVec2::new(-axis.y, axis.x);
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for p in points {
-        let d = p - centre;
-        if d.dot(normal).abs() <= band {
-            let s = d.dot(axis);
-            lo = lo.min(s);
-            hi = hi.max(s);
-        }
-    }
-    if hi >= lo {
-        hi - lo
-    } else {
-        0.0
-    }
 }
 
 /// What one injection run left.
