@@ -92,6 +92,9 @@ pub struct HydroReadout {
     /// Implicit solves so far done by the sparse Cholesky (conjugate gradients over their
     /// iteration budget, or within the hold after such a fallback).
     pub direct_solves: u64,
+    /// Symbolic analyses (ordering and symbolic factorisation) of those direct solves: one per
+    /// change of the system's pattern.
+    pub direct_analyses: u64,
     /// Topology rebuilds so far.
     pub rebuilds: u64,
     /// Largest domain pressure, Pa.

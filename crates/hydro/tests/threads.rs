@@ -26,6 +26,7 @@ struct Outcome {
     domains: usize,
     steps_by_update: [u64; 3],
     direct_solves: u64,
+    direct_analyses: u64,
 }
 
 /// A 30 x 28 bonded hexagonal block with a hole in the middle, loaded by a fast borehole
@@ -111,6 +112,7 @@ fn fractured_block(
             domains: stage.topology().domain_count(),
             steps_by_update: out.steps_by_update,
             direct_solves: out.direct_solves,
+            direct_analyses: out.direct_analyses,
         }
     })
 }
@@ -162,8 +164,8 @@ fn stiff_network_solved_by_the_sparse_cholesky_gives_the_same_bits_on_1_and_2_th
     };
     let one = fractured_block(1, usize::MAX, steps, fluid.clone(), Boundaries::sealed());
     eprintln!(
-        "1 thread: {} cracks, {} direct solves, updates e/i/m {:?}, {}",
-        one.cracks, one.direct_solves, one.steps_by_update, one.fingerprint
+        "1 thread: {} cracks, {} direct solves, {} analyses, updates e/i/m {:?}, {}",
+        one.cracks, one.direct_solves, one.direct_analyses, one.steps_by_update, one.fingerprint
     );
     assert!(
         one.direct_solves >= steps / 4,

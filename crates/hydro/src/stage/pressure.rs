@@ -436,7 +436,9 @@ impl PoreNetwork {
         }
         self.direct_hold -= 1;
         self.readout.direct_solves += 1;
-        match self.direct.solve(&self.system, &mut self.x) {
+        let solved = self.direct.solve(&self.system, &mut self.x);
+        self.readout.direct_analyses = self.direct.analyses;
+        match solved {
             Ok(()) => {
                 self.take_solution();
                 Ok(0)

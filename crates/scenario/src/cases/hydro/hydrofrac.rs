@@ -570,6 +570,11 @@ pub fn run(
         inj.readout.direct_solves as f64,
     ));
     m.push(Metric::info(
+        "symbolic analyses of those (one per change of the system's pattern)",
+        "-",
+        inj.readout.direct_analyses as f64,
+    ));
+    m.push(Metric::info(
         "fluid domains at the end",
         "-",
         inj.readout.domains as f64,
