@@ -50,13 +50,28 @@ pub(super) fn run_points(
     let n = cases.len();
     let results: Vec<Result<Point, ScenarioError>> = cases
         .par_iter()
-        .map(|(h, stop)| {
+        .enumerate()
+        .map(|(k, (h, stop))| {
             let mut quiet = |_: f64| {};
             let mut c = CaseContext::new(&mut quiet);
             c.base_dir = base_dir.clone();
             c.interrupt = interrupt.clone();
             let started = std::time::Instant::now();
-            let inj = inject(sc, h, *stop, &mut c)?;
+            // a failed point names itself: which of the sweep's runs, with what fluid and loading
+            let which = || {
+                format!(
+                    "point {} of {n} (viscosity {:e} Pa s, w0 {:e} m, injection {:?})",
+                    k + 1,
+                    h.fluid.viscosity_pa_s,
+                    h.fluid.initial_aperture_m,
+                    h.injection
+                )
+            };
+            let inj = inject(sc, h, *stop, &mut c).map_err(|e| match e {
+                ScenarioError::Unstable(m) => ScenarioError::Unstable(format!("{}: {m}", which())),
+                ScenarioError::Setup(m) => ScenarioError::Setup(format!("{}: {m}", which())),
+                other => other,
+            })?;
             let wall_s = started.elapsed().as_secs_f64();
             done.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
             let [_, i, m] = inj.readout.steps_by_update;
