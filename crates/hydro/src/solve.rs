@@ -147,6 +147,8 @@ pub struct DirectSolver {
     coupling_slot: Vec<usize>,
     diag_slot: Vec<usize>,
     symbolic: Option<SymbolicCholesky<usize>>,
+    /// The analysis's `(column, row, coupling)` entries, kept to reuse the allocation.
+    entries: Vec<(usize, usize, usize)>,
     l_values: Vec<f64>,
     mem: Option<MemBuffer>,
     /// Symbolic analyses done (pattern changes).
@@ -173,7 +175,8 @@ impl DirectSolver {
         self.pairs
             .extend(sys.couplings.iter().map(|&(a, b, _)| (a, b)));
         // entries per column j: the diagonal, then every coupling whose larger index is j
-        let mut entries: Vec<(usize, usize, usize)> = Vec::with_capacity(n + self.pairs.len());
+        let mut entries = std::mem::take(&mut self.entries);
+        entries.clear();
         for j in 0..n {
             entries.push((j, j, usize::MAX));
         }
@@ -203,9 +206,7 @@ impl DirectSolver {
                 self.coupling_slot[k] = slot;
             }
         }
-        for j in 0..n {
-            self.col_ptr[j + 1] = self.col_ptr[j + 1].max(self.col_ptr[j]);
-        }
+        self.entries = entries;
         self.values.clear();
         self.values.resize(self.row_idx.len(), 0.0);
         let pattern =

@@ -557,33 +557,27 @@ pub fn run(
         (r.released_m3 - r.released_injected_m3) / r.injected_m3.abs().max(f64::MIN_POSITIVE),
     ));
     let [e, i, x] = inj.readout.steps_by_update;
-    m.push(Metric::info("fluid steps explicit", "-", e as f64));
-    m.push(Metric::info("fluid steps implicit", "-", i as f64));
-    m.push(Metric::info(
-        "fluid steps mixed (stiff domains implicit)",
-        "-",
-        x as f64,
-    ));
-    m.push(Metric::info(
-        "implicit solves by the sparse Cholesky (conjugate gradients over budget)",
-        "-",
-        inj.readout.direct_solves as f64,
-    ));
-    m.push(Metric::info(
-        "symbolic analyses of those (one per change of the system's pattern)",
-        "-",
-        inj.readout.direct_analyses as f64,
-    ));
-    m.push(Metric::info(
-        "fluid domains at the end",
-        "-",
-        inj.readout.domains as f64,
-    ));
-    m.push(Metric::info(
-        "particles enclosed in a pore without touching its walls (solid, out of its volume)",
-        "-",
-        inj.readout.enclosed_particles as f64,
-    ));
+    let counts = [
+        ("fluid steps explicit", e),
+        ("fluid steps implicit", i),
+        ("fluid steps mixed (stiff domains implicit)", x),
+        (
+            "implicit solves by the sparse Cholesky (conjugate gradients over budget)",
+            inj.readout.direct_solves,
+        ),
+        (
+            "symbolic analyses of those (one per change of the system's pattern)",
+            inj.readout.direct_analyses,
+        ),
+        ("fluid domains at the end", inj.readout.domains as u64),
+        (
+            "particles enclosed in a pore without touching its walls (solid, out of its volume)",
+            inj.readout.enclosed_particles as u64,
+        ),
+    ];
+    for (name, n) in counts {
+        m.push(Metric::info(name, "-", n as f64));
+    }
     start_metrics(m, &inj, &s.start);
     // LAMMPS-style breakdown of the injection's wall time by stage
     let total: f64 = inj.stage_timings.iter().map(|t| t.1).sum();
