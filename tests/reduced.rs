@@ -238,6 +238,30 @@ fn hydrofrac_viscosity_reduced_passes_on_any_thread_count() {
     passes("hydrofrac-viscosity", &s);
 }
 
+#[test]
+fn hydrofrac_viscosity_failed_points_are_reported_not_lost() {
+    // two points whose confinement cannot reach an unbalanced force ratio of 1e-12 in 1,000 steps: the sweep still
+    // completes, with a failed metric per point (FAIL), instead of stopping at the first error
+    let mut sets = small_sweep_block("hvf");
+    sets.push("setup.base.start.max_steps=1000".into());
+    sets.push("setup.base.start.unbalanced_force_ratio=1e-12".into());
+    sets.push("setup.viscosities_pa_s=[1e-9, 1e-3]".into());
+    sets.push("setup.apertures_m=[0.0]".into());
+    let s = run_with_threads(&load("hydrofrac-viscosity", &refs(&sets)), 2);
+    assert_eq!(s.verdict(), Verdict::Fail, "{}", s.table());
+    let failed: Vec<_> = s
+        .metrics
+        .iter()
+        .filter(|m| m.name.starts_with("point failed") && m.pass == Some(false))
+        .collect();
+    assert_eq!(failed.len(), 2, "{}", s.table());
+    assert!(
+        failed[0].name.contains("mu = 1e-9 Pa s"),
+        "{}",
+        failed[0].name
+    );
+}
+
 /// One ramp at 1 1/s on the small block, judged against Kirsch as quasi-static (a wave crosses
 /// the 30 mm block in about 8 microseconds; the ramp to Kirsch takes about 1 ms).
 fn small_ramp(tag: &str) -> Vec<String> {

@@ -17,7 +17,7 @@ use super::hydrofrac::hydrofrac_checks;
 use super::hydrofrac::Hydrofrac;
 use super::hydrofrac::MASS_BALANCE_TOLERANCE;
 use super::hydrofrac::{refused, Field};
-use super::sweeps::{outcome, prepare, push_crack_maps, run_points};
+use super::sweeps::{all_points, outcome, prepare, push_crack_maps, run_points};
 use crate::cases::{Case, CaseContext};
 use crate::error::ScenarioError;
 use crate::format::{Check, Scenario, TopLevel};
@@ -196,9 +196,10 @@ pub fn run_loading_rate(
         h.max_injection_time_s = Some((5.0 * kirsch.max(start_pa) - start_pa).max(0.0) / dpdt);
         cases.push((h, Some(20)));
     }
-    let mut points = run_points(sc, &cases, ctx)?;
-    let mut out = outcome(&points);
-    push_crack_maps(&mut out, &mut points, |k| {
+    // every rate is needed for the slope and the figure: a failed point fails the sweep
+    let mut points = all_points(run_points(sc, &cases, ctx)?)?;
+    let mut out = outcome(&points.iter().collect::<Vec<_>>());
+    push_crack_maps(&mut out, points.iter_mut().enumerate(), |k| {
         let rate = s.strain_rates_1_s[k];
         (format!("{rate}-1-s"), format!("{rate} 1/s"))
     });

@@ -39,11 +39,14 @@ pub(super) struct Point {
 }
 
 /// Runs `cases` (a prepared `Hydrofrac` each) in parallel; the specimen files exist already.
+/// Every point runs to its end: a point that goes unstable or is refused is returned as its
+/// error (naming the point), the others as their results, so a long sweep keeps what it made.
+/// A Ctrl-C is returned as the whole sweep's error.
 pub(super) fn run_points(
     sc: &Scenario,
     cases: &[(Hydrofrac, Option<usize>)],
     ctx: &mut CaseContext,
-) -> Result<Vec<Point>, ScenarioError> {
+) -> Result<Vec<Result<Point, ScenarioError>>, ScenarioError> {
     let base_dir = ctx.base_dir.clone();
     let interrupt = ctx.interrupt.clone();
     let done = std::sync::atomic::AtomicUsize::new(0);
@@ -92,7 +95,22 @@ pub(super) fn run_points(
         })
         .collect();
     ctx.progress(done.load(std::sync::atomic::Ordering::Relaxed) as f64 / n as f64);
-    results.into_iter().collect()
+    if let Some(e) = results.iter().find_map(|r| {
+        r.as_ref()
+            .err()
+            .filter(|e| matches!(e, ScenarioError::Interrupted(_)))
+    }) {
+        return Err(ScenarioError::Interrupted(e.to_string()));
+    }
+    Ok(results)
+}
+
+/// The points of `runs` that completed, or the first point's error when one did not (for a
+/// sweep whose figures need every point).
+pub(super) fn all_points(
+    runs: Vec<Result<Point, ScenarioError>>,
+) -> Result<Vec<Point>, ScenarioError> {
+    runs.into_iter().collect()
 }
 
 /// Makes the specimen files (serially, before the parallel points) and measures T once.
@@ -116,7 +134,8 @@ pub(super) fn prepare(
     Ok((b, t))
 }
 
-pub(super) fn outcome(points: &[Point]) -> CaseOutcome {
+/// The sweep's totals and fingerprint over the points that completed.
+pub(super) fn outcome(points: &[&Point]) -> CaseOutcome {
     let mut h = fnv::FnvHasher::default();
     for p in points {
         h.write(p.fingerprint.as_bytes());
@@ -135,14 +154,15 @@ pub(super) fn outcome(points: &[Point]) -> CaseOutcome {
     }
 }
 
-/// Moves each point's crack map into `out` as `crack-map-<label>.png`, its title led by the
-/// label's text: the crack-pattern picture per point of the study's figures.
-pub(super) fn push_crack_maps(
+/// Moves each completed point's crack map into `out` as `crack-map-<label>.png`, its title led
+/// by the label's text (`k`: the point's index in the sweep): the crack-pattern picture per point
+/// of the study's figures.
+pub(super) fn push_crack_maps<'a>(
     out: &mut CaseOutcome,
-    points: &mut [Point],
+    points: impl IntoIterator<Item = (usize, &'a mut Point)>,
     label: impl Fn(usize) -> (String, String),
 ) {
-    for (k, p) in points.iter_mut().enumerate() {
+    for (k, p) in points {
         let (stem, text) = label(k);
         let mut map = std::mem::take(&mut p.crack_map);
         map.name = format!("crack-map-{stem}");

@@ -111,10 +111,20 @@ pub fn run_viscosity(
             cases.push((h, None));
         }
     }
-    let mut points = run_points(sc, &cases, ctx)?;
-    let mut out = outcome(&points);
+    // a point that fails is reported (its row and a failed metric) and the others are kept
+    let mut runs = run_points(sc, &cases, ctx)?;
+    let mut out = outcome(
+        &runs
+            .iter()
+            .filter_map(|r| r.as_ref().ok())
+            .collect::<Vec<_>>(),
+    );
     let nmu = s.viscosities_pa_s.len();
-    push_crack_maps(&mut out, &mut points, |k| {
+    let completed = runs
+        .iter_mut()
+        .enumerate()
+        .filter_map(|(k, r)| r.as_mut().ok().map(|p| (k, p)));
+    push_crack_maps(&mut out, completed, |k| {
         let (w0, mu) = (s.apertures_m[k / nmu], s.viscosities_pa_s[k % nmu]);
         (
             format!("mu-{mu:e}-w0-{w0:e}"),
@@ -166,10 +176,29 @@ pub fn run_viscosity(
         .log_x(),
     ];
     for (a, &w0) in s.apertures_m.iter().enumerate() {
-        let pts = &points[a * nmu..(a + 1) * nmu];
+        let pts = &runs[a * nmu..(a + 1) * nmu];
         let mut curves: [Vec<(f64, f64)>; 4] = Default::default();
-        for (k, p) in pts.iter().enumerate() {
+        for (k, run) in pts.iter().enumerate() {
             let mu = s.viscosities_pa_s[k];
+            let tag = format!("mu = {mu:e} Pa s, w0 = {w0:e} m");
+            let p = match run {
+                Ok(p) => p,
+                Err(e) => {
+                    table += &format!(
+                        "{mu:e},{w0:e},,,,,,,,,,,,,,,{}\n",
+                        crate::report::csv_field(&format!("failed: {e}"))
+                    );
+                    // judged against 0 with no tolerance: a failed point fails the sweep
+                    out.metrics.push(Metric::checked(
+                        format!("point failed ({tag}; the error is in viscosity-sweep.csv)"),
+                        "-",
+                        1.0,
+                        0.0,
+                        0.0,
+                    ));
+                    continue;
+                }
+            };
             let f = &p.figures;
             table += &format!(
                 "{mu:e},{w0:e},{:e},{:e},{},{},{},{:e},{:e},{:e},{:e},{:e},{},{:e},{},{:.1},{}\n",
@@ -193,7 +222,6 @@ pub fn run_viscosity(
             curves[1].push((mu, (f.tensile + f.shear) as f64));
             curves[2].push((mu, f.arms as f64));
             curves[3].push((mu, f.pressure_drop));
-            let tag = format!("mu = {mu:e} Pa s, w0 = {w0:e} m");
             out.metrics.push(Metric::info(
                 format!("breakdown ({tag})"),
                 "MPa",
@@ -228,11 +256,13 @@ pub fn run_viscosity(
         let (lo, hi) = bd.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, &v| {
             (a.0.min(v), a.1.max(v))
         });
-        out.metrics.push(Metric::info(
-            format!("breakdown spread over viscosities, max/min - 1 (w0 = {w0:e} m; study: nearly independent)"),
-            "-",
-            hi / lo - 1.0,
-        ));
+        if !bd.is_empty() {
+            out.metrics.push(Metric::info(
+                format!("breakdown spread over viscosities, max/min - 1 (w0 = {w0:e} m; study: nearly independent)"),
+                "-",
+                hi / lo - 1.0,
+            ));
+        }
         for (fig, c) in figs.iter_mut().zip(curves) {
             *fig = fig
                 .clone()
