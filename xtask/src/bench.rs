@@ -78,6 +78,11 @@ pub struct BenchArgs {
     /// 30 x 60 cm block; writes target/bench/<case>.json).
     #[arg(long, default_value = "hydrofrac", value_parser = ["hydrofrac", "hydrofrac-study"])]
     pub hydrofrac_case: String,
+    /// With --hydrofrac: `--set KEY=VALUE` overrides passed to each timed run, as for
+    /// `cargo xtask run` (e.g. the fine assembly of the study's block, listed in
+    /// scenarios/hydrofrac-study.ron). Refused without --hydrofrac.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
     /// With --recording: override the case's settling time in s (default: the full case).
     #[arg(long)]
     pub recording_settle_s: Option<f64>,
@@ -306,8 +311,19 @@ pub fn run(args: BenchArgs) -> Result<()> {
     if args.recording {
         return recording_overhead(&args);
     }
+    ensure!(
+        args.hydrofrac || args.sets.is_empty(),
+        "--set {}: only the --hydrofrac benchmark runs a scenario; the other workloads take \
+         --sizes, --bonded-sizes, --steps and --threads",
+        args.sets[0]
+    );
     if args.hydrofrac {
-        return crate::bench_hydro::run(&args.threads, &args.hydrofrac_case, &workspace_root());
+        return crate::bench_hydro::run(
+            &args.threads,
+            &args.hydrofrac_case,
+            &args.sets,
+            &workspace_root(),
+        );
     }
     if let Some(c) = &args.child {
         let steps = args.steps.context("--child needs --steps")?;

@@ -24,7 +24,8 @@ fn metric(summary: &serde_json::Value, name: &str) -> Result<f64> {
 }
 
 /// Runs the rows and prints the table; writes target/bench/hydrofrac.json.
-pub fn run(threads: &[usize], case: &str, root: &Path) -> Result<()> {
+/// `sets`: `--set` overrides for every run.
+pub fn run(threads: &[usize], case: &str, sets: &[String], root: &Path) -> Result<()> {
     let exe = std::env::current_exe().context("locating the xtask executable")?;
     let dir = root.join("target").join("bench");
     std::fs::create_dir_all(&dir)?;
@@ -32,9 +33,13 @@ pub fn run(threads: &[usize], case: &str, root: &Path) -> Result<()> {
     for &t in threads {
         let out = dir.join(format!("{case}-{t}"));
         eprintln!("bench: {case}, {t} thread(s) ...");
-        let status = Command::new(&exe)
-            .args(["run", case, "--threads", &t.to_string(), "--out"])
-            .arg(&out)
+        let mut cmd = Command::new(&exe);
+        cmd.args(["run", case, "--threads", &t.to_string(), "--out"])
+            .arg(&out);
+        for kv in sets {
+            cmd.arg("--set").arg(kv);
+        }
+        let status = cmd
             .stdin(Stdio::null())
             .stdout(Stdio::null())
             .stderr(Stdio::inherit())
@@ -98,6 +103,9 @@ pub fn run(threads: &[usize], case: &str, root: &Path) -> Result<()> {
     println!(
         "machine: {cpu}, {cpus} cpu(s) (figures depend on the CPU and its load: compare rows from one machine)"
     );
+    if !sets.is_empty() {
+        println!("case: {case} --set {}", sets.join(" --set "));
+    }
     println!(
         "{:>7} {:>9} {:>8} {:>10} {:>14} {:>8} {:>16} {:>11} {:>10} {:>13}",
         "threads",
@@ -166,7 +174,8 @@ pub fn run(threads: &[usize], case: &str, root: &Path) -> Result<()> {
             if up >= 1.6 { "ok" } else { "MISS" }
         );
     }
-    if case == "hydrofrac-study" {
+    // the 5-minute target is stated for the study's coarse block as the scenario has it
+    if case == "hydrofrac-study" && sets.is_empty() {
         let two = rows
             .iter()
             .find(|r| r["threads"].as_u64() == Some(2))
@@ -187,9 +196,13 @@ pub fn run(threads: &[usize], case: &str, root: &Path) -> Result<()> {
     let path = dir.join(format!("{case}.json"));
     std::fs::write(
         &path,
-        serde_json::to_string_pretty(
-            &serde_json::json!({ "case": case, "cpu": cpu, "cpus": cpus, "rows": rows }),
-        )? + "\n",
+        serde_json::to_string_pretty(&serde_json::json!({
+            "case": case,
+            "sets": sets,
+            "cpu": cpu,
+            "cpus": cpus,
+            "rows": rows
+        }))? + "\n",
     )?;
     println!("wrote {}", path.display());
     Ok(())
