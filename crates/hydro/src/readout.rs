@@ -95,6 +95,9 @@ pub struct HydroReadout {
     /// Symbolic analyses (ordering and symbolic factorisation) of those direct solves: one per
     /// change of the system's pattern.
     pub direct_analyses: u64,
+    /// Of those analyses, the ones that computed a fresh approximate-minimum-degree ordering
+    /// (the others carried the last elimination order over by domain).
+    pub direct_orderings: u64,
     /// Topology rebuilds so far.
     pub rebuilds: u64,
     /// Largest domain pressure, Pa.

@@ -19,6 +19,7 @@
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::llt::factor::LltRegularization;
+use faer::perm::PermRef;
 use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky, CholeskySymbolicParams, SymbolicCholesky, SymmetricOrdering,
 };
@@ -132,8 +133,19 @@ pub enum DirectError {
     Symbolic(String),
 }
 
+/// How much more fill (entries of `L` per entry of `A`) than the last fresh ordering a reused
+/// ordering may give before a fresh one is computed.
+const FILL_SLACK: f64 = 1.25;
+
 /// Sparse Cholesky solver of an [`SpdSystem`], keeping the ordering, the symbolic factorisation
 /// and all buffers between solves while the couplings' pattern stays the same.
+///
+/// When the pattern changes and the caller names its unknowns by stable keys
+/// ([`DirectSolver::solve_keyed`]: the domain numbers), the last elimination order is carried
+/// over to the new unknowns by key (the new ones last) instead of computing a new
+/// approximate-minimum-degree ordering, as long as the factor's fill stays within
+/// `FILL_SLACK` of the last fresh ordering's; any permutation gives the same factorisation up to
+/// round-off, only its fill differs.
 #[derive(Default)]
 pub struct DirectSolver {
     /// The couplings' `(a, b)` of the last analysed system, in their order.
@@ -151,8 +163,19 @@ pub struct DirectSolver {
     entries: Vec<(usize, usize, usize)>,
     l_values: Vec<f64>,
     mem: Option<MemBuffer>,
+    /// The caller's key of each unknown in the last analysis's elimination order (empty when
+    /// the caller gave no keys).
+    order_keys: Vec<u32>,
+    /// Entries of `L` per entry of `A` of the last fresh ordering.
+    fresh_fill: f64,
+    /// Scratch: the unknown of each key, and the carried-over permutation.
+    key_unknown: Vec<u32>,
+    perm_fwd: Vec<usize>,
+    perm_inv: Vec<usize>,
     /// Symbolic analyses done (pattern changes).
     pub analyses: u64,
+    /// Of those, the ones that computed a fresh (approximate-minimum-degree) ordering.
+    pub orderings: u64,
 }
 
 impl std::fmt::Debug for DirectSolver {
@@ -167,8 +190,8 @@ impl std::fmt::Debug for DirectSolver {
 
 impl DirectSolver {
     /// Builds the compressed upper triangle of `sys`'s pattern, its value slots and the
-    /// symbolic factorisation.
-    fn analyse(&mut self, sys: &SpdSystem) -> Result<(), DirectError> {
+    /// symbolic factorisation (`keys`: see [`DirectSolver::solve_keyed`]).
+    fn analyse(&mut self, sys: &SpdSystem, keys: Option<&[u32]>) -> Result<(), DirectError> {
         let n = sys.diag.len();
         self.n = n;
         self.pairs.clear();
@@ -209,15 +232,44 @@ impl DirectSolver {
         self.entries = entries;
         self.values.clear();
         self.values.resize(self.row_idx.len(), 0.0);
+        let carry = keys.filter(|_| !self.order_keys.is_empty());
+        if let Some(keys) = carry {
+            self.carry_order(keys);
+        }
         let pattern =
             SymbolicSparseColMatRef::new_checked(n, n, &self.col_ptr, None, &self.row_idx);
-        let symbolic = factorize_symbolic_cholesky(
-            pattern,
-            Side::Upper,
-            SymmetricOrdering::Amd,
-            CholeskySymbolicParams::default(),
-        )
-        .map_err(|e| DirectError::Symbolic(format!("{e:?}")))?;
+        let nnz = self.row_idx.len() as f64;
+        let analyse = |ordering| {
+            factorize_symbolic_cholesky(
+                pattern,
+                Side::Upper,
+                ordering,
+                CholeskySymbolicParams::default(),
+            )
+            .map_err(|e| DirectError::Symbolic(format!("{e:?}")))
+        };
+        let mut carried = None;
+        if carry.is_some() {
+            let perm = PermRef::new_checked(&self.perm_fwd, &self.perm_inv, n);
+            let sym = analyse(SymmetricOrdering::Custom(perm))?;
+            if (sym.len_val() as f64) <= FILL_SLACK * self.fresh_fill * nnz {
+                carried = Some(sym);
+            }
+        }
+        let symbolic = match carried {
+            Some(sym) => sym,
+            None => {
+                let sym = analyse(SymmetricOrdering::Amd)?;
+                self.fresh_fill = sym.len_val() as f64 / nnz;
+                self.orderings += 1;
+                sym
+            }
+        };
+        self.order_keys.clear();
+        if let (Some(keys), Some(perm)) = (keys, symbolic.perm()) {
+            self.order_keys
+                .extend(perm.arrays().0.iter().map(|&u| keys[u]));
+        }
         self.l_values.clear();
         self.l_values.resize(symbolic.len_val(), 0.0);
         let req = StackReq::any_of(&[
@@ -230,9 +282,49 @@ impl DirectSolver {
         Ok(())
     }
 
+    /// The last elimination order carried over to the unknowns named by `keys`: the keys still
+    /// present in their old order, then the new ones in their index order.
+    fn carry_order(&mut self, keys: &[u32]) {
+        const NONE: u32 = u32::MAX;
+        let n = keys.len();
+        let top = keys.iter().copied().max().map_or(0, |k| k as usize + 1);
+        self.key_unknown.clear();
+        self.key_unknown.resize(top, NONE);
+        for (u, &k) in keys.iter().enumerate() {
+            self.key_unknown[k as usize] = u as u32;
+        }
+        self.perm_fwd.clear();
+        self.perm_inv.clear();
+        self.perm_inv.resize(n, usize::MAX);
+        for &k in &self.order_keys {
+            let u = self.key_unknown.get(k as usize).copied().unwrap_or(NONE);
+            if u != NONE && self.perm_inv[u as usize] == usize::MAX {
+                self.perm_inv[u as usize] = self.perm_fwd.len();
+                self.perm_fwd.push(u as usize);
+            }
+        }
+        for u in 0..n {
+            if self.perm_inv[u] == usize::MAX {
+                self.perm_inv[u] = self.perm_fwd.len();
+                self.perm_fwd.push(u);
+            }
+        }
+    }
+
     /// Solves `sys` into `x` (its guess is not used). The analysis is redone only when the
     /// number of unknowns or the couplings' `(a, b)` sequence changed.
     pub fn solve(&mut self, sys: &SpdSystem, x: &mut [f64]) -> Result<(), DirectError> {
+        self.solve_keyed(sys, None, x)
+    }
+
+    /// [`DirectSolver::solve`] with `keys[u]`, a stable name of unknown `u` (distinct, e.g. its
+    /// domain number), so that a changed pattern can reuse the last elimination order.
+    pub fn solve_keyed(
+        &mut self,
+        sys: &SpdSystem,
+        keys: Option<&[u32]>,
+        x: &mut [f64],
+    ) -> Result<(), DirectError> {
         let same = self.symbolic.is_some()
             && self.n == sys.diag.len()
             && self.pairs.len() == sys.couplings.len()
@@ -242,7 +334,7 @@ impl DirectSolver {
                 .zip(&sys.couplings)
                 .all(|(p, c)| p.0 == c.0 && p.1 == c.1);
         if !same {
-            self.analyse(sys)?;
+            self.analyse(sys, keys)?;
         }
         self.values.fill(0.0);
         for (j, &d) in sys.diag.iter().enumerate() {
@@ -383,6 +475,90 @@ mod tests {
         s.diag[1] -= 4e-9;
         direct.solve(&s, &mut x2).unwrap();
         assert_eq!(direct.analyses, 2);
+    }
+
+    /// A grid network without node `hole` (`None`: the whole grid), unknowns named by key
+    /// `7 i + 3` of their grid index `i`.
+    fn grid_without(nx: usize, ny: usize, hole: Option<usize>) -> (SpdSystem, Vec<u32>) {
+        let index: Vec<Option<usize>> = {
+            let mut u = 0;
+            (0..nx * ny)
+                .map(|i| {
+                    (Some(i) != hole).then(|| {
+                        u += 1;
+                        u - 1
+                    })
+                })
+                .collect()
+        };
+        let n = index.iter().flatten().count();
+        let mut s = SpdSystem::default();
+        s.reset(n);
+        let mut keys = vec![0u32; n];
+        for (i, u) in index.iter().enumerate() {
+            if let Some(u) = *u {
+                s.diag[u] = 1e-16;
+                s.rhs[u] = ((i as f64) * 0.37).sin() * 1e-12;
+                keys[u] = 7 * i as u32 + 3;
+            }
+        }
+        for y in 0..ny {
+            for x in 0..nx {
+                let i = y * nx + x;
+                let mut link = |j: usize| {
+                    if let (Some(a), Some(b)) = (index[i], index[j]) {
+                        let w = 1e-9 * (1.0 + ((x * 3 + y * 5) % 11) as f64);
+                        s.couplings.push((a as u32, b as u32, w));
+                        s.diag[a] += w;
+                        s.diag[b] += w;
+                    }
+                };
+                if x + 1 < nx {
+                    link(i + 1);
+                }
+                if y + 1 < ny {
+                    link(i + nx);
+                }
+            }
+        }
+        (s, keys)
+    }
+
+    fn assert_solves(s: &SpdSystem, x: &[f64]) {
+        let mut y = vec![0.0; x.len()];
+        SpdSystem::apply(&s.diag, &s.couplings, x, &mut y);
+        let xm = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for i in 0..x.len() {
+            assert!((y[i] - s.rhs[i]).abs() <= 1e-10 * s.diag[i] * xm);
+        }
+    }
+
+    /// A changed pattern whose unknowns keep their keys reuses the last elimination order (no
+    /// fresh ordering) and still solves the system; without keys a fresh ordering is made.
+    #[test]
+    fn a_changed_pattern_carries_the_order_over_by_key() {
+        let (nx, ny) = (30, 20);
+        let (s1, k1) = grid_without(nx, ny, None);
+        let (s2, k2) = grid_without(nx, ny, Some(317));
+        let mut direct = DirectSolver::default();
+        let mut x = vec![0.0; s1.diag.len()];
+        direct.solve_keyed(&s1, Some(&k1), &mut x).unwrap();
+        assert_solves(&s1, &x);
+        let fresh = direct.symbolic.as_ref().unwrap().len_val();
+        let mut x2 = vec![0.0; s2.diag.len()];
+        direct.solve_keyed(&s2, Some(&k2), &mut x2).unwrap();
+        assert_solves(&s2, &x2);
+        assert_eq!((direct.analyses, direct.orderings), (2, 1));
+        // the carried order's fill is that of a fresh ordering of nearly the same graph
+        let carried = direct.symbolic.as_ref().unwrap().len_val();
+        assert!(
+            carried as f64 <= 1.1 * fresh as f64,
+            "{carried} against {fresh}"
+        );
+        let mut plain = DirectSolver::default();
+        plain.solve(&s1, &mut x).unwrap();
+        plain.solve(&s2, &mut x2).unwrap();
+        assert_eq!((plain.analyses, plain.orderings), (2, 2));
     }
 
     #[test]

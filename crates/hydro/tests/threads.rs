@@ -27,6 +27,7 @@ struct Outcome {
     steps_by_update: [u64; 3],
     direct_solves: u64,
     direct_analyses: u64,
+    direct_orderings: u64,
 }
 
 /// A 30 x 28 bonded hexagonal block with a hole in the middle, loaded by a fast borehole
@@ -113,6 +114,7 @@ fn fractured_block(
             steps_by_update: out.steps_by_update,
             direct_solves: out.direct_solves,
             direct_analyses: out.direct_analyses,
+            direct_orderings: out.direct_orderings,
         }
     })
 }
@@ -164,8 +166,13 @@ fn stiff_network_solved_by_the_sparse_cholesky_gives_the_same_bits_on_1_and_2_th
     };
     let one = fractured_block(1, usize::MAX, steps, fluid.clone(), Boundaries::sealed());
     eprintln!(
-        "1 thread: {} cracks, {} direct solves, {} analyses, updates e/i/m {:?}, {}",
-        one.cracks, one.direct_solves, one.direct_analyses, one.steps_by_update, one.fingerprint
+        "1 thread: {} cracks, {} direct solves, {} analyses ({} fresh orderings), updates e/i/m {:?}, {}",
+        one.cracks,
+        one.direct_solves,
+        one.direct_analyses,
+        one.direct_orderings,
+        one.steps_by_update,
+        one.fingerprint
     );
     assert!(
         one.direct_solves >= steps / 4,

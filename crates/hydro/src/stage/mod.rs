@@ -170,6 +170,8 @@ pub struct PoreNetwork {
     implicit: Vec<bool>,
     saturated: Vec<bool>,
     unknown: Vec<u32>,
+    /// The domain of each unknown of the implicit system (the direct solver's keys).
+    unknown_domain: Vec<u32>,
     p_flux: Vec<f64>,
     gain: Vec<f64>,
     x: Vec<f64>,
@@ -309,6 +311,7 @@ impl PoreNetwork {
             implicit: Vec::new(),
             saturated: Vec::new(),
             unknown: Vec::new(),
+            unknown_domain: Vec::new(),
             p_flux: Vec::new(),
             gain: Vec::new(),
             x: Vec::new(),

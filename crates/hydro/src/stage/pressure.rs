@@ -359,10 +359,12 @@ impl PoreNetwork {
         let nd = self.stored.len();
         self.unknown.clear();
         self.unknown.resize(nd, NONE);
+        self.unknown_domain.clear();
         let mut n = 0u32;
         for d in 0..nd {
             if self.implicit[d] && self.saturated[d] {
                 self.unknown[d] = n;
+                self.unknown_domain.push(d as u32);
                 n += 1;
             } else if self.implicit[d] {
                 self.p_flux[d] = 0.0;
@@ -436,8 +438,11 @@ impl PoreNetwork {
         }
         self.direct_hold -= 1;
         self.readout.direct_solves += 1;
-        let solved = self.direct.solve(&self.system, &mut self.x);
+        let solved = self
+            .direct
+            .solve_keyed(&self.system, Some(&self.unknown_domain), &mut self.x);
         self.readout.direct_analyses = self.direct.analyses;
+        self.readout.direct_orderings = self.direct.orderings;
         match solved {
             Ok(()) => {
                 self.take_solution();

@@ -569,6 +569,10 @@ pub fn run(
             "symbolic analyses of those (one per change of the system's pattern)",
             inj.readout.direct_analyses,
         ),
+        (
+            "fresh orderings of those analyses (the others reuse the last order)",
+            inj.readout.direct_orderings,
+        ),
         ("fluid domains at the end", inj.readout.domains as u64),
         (
             "particles enclosed in a pore without touching its walls (solid, out of its volume)",
