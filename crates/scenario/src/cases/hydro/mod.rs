@@ -370,7 +370,8 @@ fn equilibrate(
     Ok((state.clock.step - first, r, e, false))
 }
 
-/// The pressure a loading starts from, Pa (a staged schedule: the pore pressure `p0`).
+/// The pressure a loading starts from, Pa (a staged schedule: its first stage's, so that the
+/// borehole eases to it instead of jumping from the pore pressure `p0`; `p0` for an empty one).
 pub fn start_pressure(loading: &BoreholeLoading, p0: f64) -> f64 {
     match loading {
         BoreholeLoading::Rate {
@@ -379,7 +380,7 @@ pub fn start_pressure(loading: &BoreholeLoading, p0: f64) -> f64 {
         } => *initial_pressure_pa,
         BoreholeLoading::Ramp { start_pa, .. } => *start_pa,
         BoreholeLoading::Ease { from_pa, .. } => *from_pa,
-        BoreholeLoading::Staged { .. } => p0,
+        BoreholeLoading::Staged { stages } => stages.first().map_or(p0, |s| s.pressure_pa),
     }
 }
 
