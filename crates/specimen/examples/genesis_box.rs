@@ -9,8 +9,10 @@
 //! Radii are normal between `R_min` and `1.66 R_min` (the study's law), porosity 0.16, 0.1 MPa,
 //! `E_c` 7 GPa. With a file name the packing is saved as a specimen file (or loaded, if the file
 //! exists and was made with the same parameters). `--shrink` installs the isotropic stress with
-//! `StressInstall::Shrink`, which boxes of a few thousand disks need: a 50 x 100 mm box at
-//! `R_min` 0.2 mm (18,631 disks) then takes 3-5 minutes in a release build.
+//! `StressInstall::Shrink`, which boxes of a few thousand disks need: the study's fine block,
+//! `0.3 0.6 1.2e-3 1 --shrink` (18,631 disks, as many as a 50 x 100 mm box at `R_min` 0.2 mm),
+//! then takes 44,550 steps, about 80 s of one core in a release build (`docs/benchmarks.md`,
+//! "Genesis speed").
 
 use hfdem_specimen::{
     generate, load_or_generate, GenesisParams, Packing, RadiusDistribution, RadiusLaw,

@@ -10,15 +10,25 @@
 //!   "packing": { ...Packing... } }
 //! ```
 
-use crate::genesis::{generate, GenesisError, GenesisParams, GenesisPhase, Packing};
+use crate::genesis::{generate, GenesisError, GenesisParams, GenesisPhase, Packing, StressInstall};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 /// The `format` tag of a specimen file.
 pub const SPECIMEN_FORMAT: &str = "hfdem-specimen";
 /// The version this build writes and reads. (Raise it when genesis makes other packings from
-/// the same parameters, so that an old file asks to be regenerated.)
-pub const SPECIMEN_VERSION: u32 = 1;
+/// the same parameters, so that an old file asks to be regenerated.) Version 2: the
+/// `StressInstall::Shrink` genesis runs no servo before floater elimination and takes a larger
+/// time step (`hfdem_specimen::genesis` docs); `Servo` packings did not change, so their
+/// version-1 files are still read ([`reads_version`]).
+pub const SPECIMEN_VERSION: u32 = 2;
+
+/// Whether this build reads a file of `version` whose packing was made with `install`: the
+/// current version, or version 1 for `StressInstall::Servo` (whose packings version 2 left
+/// bit for bit as they were); a version-1 `Shrink` file asks to be regenerated.
+pub fn reads_version(version: u64, install: StressInstall) -> bool {
+    version == SPECIMEN_VERSION as u64 || (version == 1 && install == StressInstall::Servo)
+}
 
 /// The file's content.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -58,7 +68,7 @@ pub enum SpecimenError {
         message: String,
     },
     /// Another format or version.
-    #[error("specimen file {path}: {what}; this build reads {SPECIMEN_FORMAT} version {SPECIMEN_VERSION}: delete the file to regenerate it")]
+    #[error("specimen file {path}: {what}; this build reads {SPECIMEN_FORMAT} version {SPECIMEN_VERSION} (and version 1 of Servo genesis): delete the file to regenerate it")]
     Version {
         /// The file.
         path: PathBuf,
@@ -155,7 +165,15 @@ impl SpecimenFile {
             })?;
         let format = head.get("format").and_then(|v| v.as_str()).unwrap_or("");
         let version = head.get("version").and_then(|v| v.as_u64());
-        if format != SPECIMEN_FORMAT || version != Some(SPECIMEN_VERSION as u64) {
+        // the install of a file that names none is the default, as its genesis reads back
+        let install = head
+            .get("genesis")
+            .and_then(|g| g.get("stress_install"))
+            .map_or(Some(StressInstall::default()), |v| {
+                serde_json::from_value(v.clone()).ok()
+            });
+        let readable = matches!((version, install), (Some(v), Some(i)) if reads_version(v, i));
+        if format != SPECIMEN_FORMAT || !readable {
             return Err(SpecimenError::Version {
                 path: path.into(),
                 what: format!(
@@ -257,4 +275,23 @@ pub fn load_or_generate(
     };
     file.write(path)?;
     Ok((file.packing, SpecimenSource::Generated))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Version 2 changed the `Shrink` genesis only: version-1 files of `Servo` genesis are still
+    /// read, version-1 `Shrink` files and any other version are not.
+    #[test]
+    fn version_1_is_read_for_servo_files_only() {
+        assert_eq!(SPECIMEN_VERSION, 2);
+        for install in [StressInstall::Servo, StressInstall::Shrink] {
+            assert!(reads_version(2, install));
+            assert!(!reads_version(0, install));
+            assert!(!reads_version(3, install));
+        }
+        assert!(reads_version(1, StressInstall::Servo));
+        assert!(!reads_version(1, StressInstall::Shrink));
+    }
 }

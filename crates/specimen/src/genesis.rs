@@ -9,19 +9,21 @@
 //!    far more (tens of MPa: the target porosity is denser than the frictionless packing jams
 //!    at). With [`StressInstall::Servo`] (the default) the four walls, under servo control,
 //!    back off until the stress is within tolerance of `sigma_0` with the packing in
-//!    equilibrium. With [`StressInstall::Shrink`] the radii of all particles first shrink by
-//!    one factor per round, walls held, until the stress is within 1.2 `sigma_0` (Potyondy &
-//!    Cundall 2004, sec. 3.1, step 2: the radii "are changed uniformly"); the servo walls then
-//!    finish;
+//!    equilibrium. With [`StressInstall::Shrink`] the radii of all particles shrink by one
+//!    factor per round, walls held, until the stress is within 1.2 `sigma_0` (Potyondy &
+//!    Cundall 2004, sec. 3.1, step 2: the radii "are changed uniformly"), and the floaters are
+//!    taken up from there (the servo walls finish at the end of step 4);
 //! 4. **floaters**: particles with fewer than `min_contacts` particle contacts grow in steps of
 //!    2 % (at most to 1.5 times their drawn radius) until they have enough, as in PFC's floater
-//!    elimination; the stress is then brought back to `sigma_0` as in step 3.
+//!    elimination; the stress is then brought back to `sigma_0` as in step 3, the servo walls
+//!    finishing with both axes in tolerance and the packing in equilibrium.
 //!
 //! Why `Shrink`: walls that back off from tens of MPa unload the box from its edges. A box of
 //! a few thousand disks or more then flows for a long time (its stress stays anisotropic and its
 //! unbalanced force ratio above 1e-2 for 2e5 steps: 4,660 disks fail after 190 s) and never
 //! meets the equilibrium criterion. Shrinking unloads every contact at once and the packing keeps
-//! its structure: 4,660 disks take about 50 s, 18,631 disks 208 s (release build). At the end the
+//! its structure: the study's fine 30 x 60 cm block (18,631 disks) takes about 45,000 steps,
+//! 80 s of one core (release build; `docs/benchmarks.md`, "Genesis speed"). At the end the
 //! shrinks (1-3 % of the radii in all) are undone by scaling the whole packing, positions,
 //! radii and box, by the inverse factor: with `k_n = 2 E_c t` a 2D packing's stresses do not
 //! depend on its length scale, so it keeps its stress and the drawn radii, in a box a little
@@ -34,6 +36,24 @@
 //! across the two agree to 3 digits (UCS 11.69 MPa, sigma_t 3.43 MPa). The study's cases keep
 //! `Servo`,
 //! the protocol their references were checked with.
+//!
+//! Two things make `Shrink` cheaper than a shrink followed by the servo of `Servo` (specimen
+//! file version 2; the packings of version 1 took 113,550 steps for the fine block, these
+//! 44,550):
+//!
+//! - no servo between the shrink and floater elimination. Floaters grow with the walls held,
+//!   which takes the packing from `sigma_0` back to about 200 `sigma_0` (20 MPa in the fine
+//!   block), so the equilibrium at `sigma_0` that a servo there waited for (43,650 steps of the
+//!   fine block: a frictionless packing creeps towards it) did not survive into the specimen.
+//!   The stress, its tolerance and the equilibrium are required once, at the end, as before;
+//!   the floaters are counted on the shrunk packing (within 1.2 `sigma_0`, relaxed);
+//! - the time step at [`SHRINK_SAFETY_FACTOR`] (0.8, PFC's default) instead of 0.5 of the
+//!   bound `min sqrt(m_i / sum k_n)`. That bound has a margin of its own: for the normal
+//!   springs Gershgorin's theorem gives the leapfrog's limit `2 / omega_max >= sqrt(2)
+//!   sqrt(m_i / sum k_n)`; the shear springs (`k_s = k_n / 2.5`) and the rotations take part
+//!   of it, and genesis has no friction or dashpots. The bound is recomputed every 50 steps as
+//!   before; the fine block and the tests' boxes run stably at 0.8. `Servo` keeps 0.5, so its
+//!   packings (those of the lab cases and their references) keep their bits.
 //!
 //! Bonds are not part of the packing: they are installed on the loaded packing by the test that
 //! uses it (`hfdem_bonds::install_bonds`), so one packing serves every bond calibration.
@@ -66,8 +86,9 @@ pub enum StressInstall {
     Servo,
     /// The radii of all particles shrink by one factor per round, walls held, to within
     /// 1.2 `sigma_0` (Potyondy & Cundall 2004, sec. 3.1, step 2: the radii "are changed
-    /// uniformly"); then the servo walls finish. Settles boxes of any size, 2-4 times faster;
-    /// the shrinks are undone at the end by scaling the whole packing.
+    /// uniformly"); floater elimination follows, and the servo walls finish after it. Settles
+    /// boxes of any size, at a larger time step than `Servo` (module docs); the shrinks are
+    /// undone at the end by scaling the whole packing.
     Shrink,
 }
 
@@ -454,6 +475,31 @@ pub fn contact_counts(state: &State) -> Vec<u32> {
 /// PFC local damping of every genesis phase.
 const GENESIS_LOCAL_DAMPING: f64 = 0.7;
 
+/// Safety factor of the automatic time step of a [`StressInstall::Servo`] genesis (the
+/// default of the pipeline's examples and the scenarios).
+const SERVO_SAFETY_FACTOR: f64 = 0.5;
+
+/// Safety factor of the automatic time step of a [`StressInstall::Shrink`] genesis (module
+/// docs): PFC's default fraction of the critical step.
+pub const SHRINK_SAFETY_FACTOR: f64 = 0.8;
+
+impl StressInstall {
+    /// Safety factor of the automatic time step genesis runs with (module docs).
+    pub fn safety_factor(self) -> f64 {
+        match self {
+            StressInstall::Servo => SERVO_SAFETY_FACTOR,
+            StressInstall::Shrink => SHRINK_SAFETY_FACTOR,
+        }
+    }
+
+    /// Whether the servo walls also install `sigma_0` before floater elimination (module docs,
+    /// steps 3 and 4): `Servo` does; `Shrink` goes from its shrink to the floaters, and its
+    /// servo walls run once, at the end.
+    pub fn servo_before_floaters(self) -> bool {
+        self == StressInstall::Servo
+    }
+}
+
 /// Most rounds of the uniform shrink (each lowers the stress about 2.5 times: 25 rounds come
 /// down from 1e10 x the target).
 const SHRINK_ROUNDS: usize = 25;
@@ -469,6 +515,8 @@ struct Run {
     skin_m: f64,
     /// Product of the shrink factors so far (1 before any shrink).
     shrunk: f64,
+    /// Safety factor of the automatic time step ([`StressInstall::safety_factor`]).
+    safety_factor: f64,
 }
 
 impl Run {
@@ -485,7 +533,7 @@ impl Run {
         self.frame =
             Some(stages.add(LoadFrame::new(self.walls, DVec2::ZERO).with_controls(self.controls)));
         let control = TimeStepControl::Auto {
-            safety_factor: 0.5,
+            safety_factor: self.safety_factor,
             every_steps: 50,
         };
         Pipeline::build(stages, control, &mut self.state).map_err(|e| GenesisError::Dynamics {
@@ -699,6 +747,7 @@ pub fn generate(
         steps: 0,
         skin_m: 0.2 * p.radii.min_radius_m,
         shrunk: 1.0,
+        safety_factor: p.stress_install.safety_factor(),
     };
     // 2. expansion, in 12 geometric steps
     let increments = 12;
@@ -711,12 +760,15 @@ pub fn generate(
         run.relax(&mut pipe, 1e-2, 200, 4000, "expansion")?;
         progress(GenesisPhase::Expand, k as f64 / increments as f64);
     }
-    // 3. isotropic stress: (uniform shrink, then) servo walls
+    // 3. isotropic stress: servo walls, or a uniform shrink (whose servo walls run once, at the
+    // end of step 4: module docs)
     if p.stress_install == StressInstall::Shrink {
         run.shrink_to_stress(p, "isotropic stress (shrink)")?;
     }
-    let mut pipe = run.pipeline("servo")?;
-    run.servo(&mut pipe, p, 200_000)?;
+    if p.stress_install.servo_before_floaters() {
+        let mut pipe = run.pipeline("servo")?;
+        run.servo(&mut pipe, p, 200_000)?;
+    }
     progress(GenesisPhase::Servo, 1.0);
     // 4. floater elimination
     // (from the radii after the shrink; the cap is 1.5 x the drawn radius, shrunk as the rest)
@@ -801,4 +853,23 @@ pub fn generate(
             })
             .collect(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `Servo` keeps the step and the servo before the floaters of specimen version 1 (its
+    /// packings keep their bits); `Shrink` runs at PFC's 0.8, below the leapfrog's limit for
+    /// the normal springs, `sqrt(2)` in units of the per-particle bound `sqrt(m / sum k_n)`
+    /// (module docs), and goes from the shrink to the floaters.
+    #[test]
+    fn each_install_has_its_step_and_its_servo() {
+        assert_eq!(StressInstall::Servo.safety_factor(), 0.5);
+        assert!(StressInstall::Servo.servo_before_floaters());
+        let shrink = StressInstall::Shrink.safety_factor();
+        assert_eq!(shrink, SHRINK_SAFETY_FACTOR);
+        assert!(shrink > 0.5 && shrink < 2f64.sqrt());
+        assert!(!StressInstall::Shrink.servo_before_floaters());
+    }
 }

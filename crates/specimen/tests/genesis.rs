@@ -138,11 +138,15 @@ fn specimen_files_round_trip_and_bad_files_get_clear_errors() {
         .to_string();
     assert!(e.contains("genesis.radii.radius_ratio = 1.66"), "{e}");
 
-    // a future version, and an older one (made by another genesis protocol)
+    // a future version, and older ones (made by another genesis protocol): version 1 is read
+    // for a Servo genesis (unchanged by version 2), refused for a Shrink one
     let text = std::fs::read_to_string(&path).unwrap();
     let this = format!("\"version\":{SPECIMEN_VERSION}");
     assert!(text.contains(&this), "the file names its version");
-    for other in [SPECIMEN_VERSION + 1, SPECIMEN_VERSION - 1] {
+    let servo = "\"stress_install\":\"Servo\"";
+    assert!(text.contains(servo), "the file names its install");
+    let shrink_text = text.replace(servo, "\"stress_install\":\"Shrink\"");
+    for (other, text) in [(SPECIMEN_VERSION + 1, &text), (0, &text), (1, &shrink_text)] {
         let changed = tmp("other-version.json");
         std::fs::write(
             &changed,
@@ -155,6 +159,11 @@ fn specimen_files_round_trip_and_bad_files_get_clear_errors() {
             "{e}"
         );
     }
+    let old_servo = tmp("version-1-servo.json");
+    std::fs::write(&old_servo, text.replace(&this, "\"version\":1")).unwrap();
+    let (old, src) = load_or_generate(&old_servo, &g, |_, _| {}).unwrap();
+    assert_eq!(src, SpecimenSource::Loaded);
+    assert_eq!(old, made, "a version-1 Servo file is read as it is");
     // a truncated file: line and column
     let cut = tmp("cut.json");
     std::fs::write(&cut, &text[..text.len() / 2]).unwrap();
