@@ -3,16 +3,17 @@
 //!
 //! ```text
 //! cargo run --release -p hfdem-specimen --example genesis_box -- \
-//!     <width_m> <height_m> <min_radius_m> [seed] [specimen.json] [--shrink]
+//!     <width_m> <height_m> <min_radius_m> [seed] [specimen.json] [--shrink | --shrink-direct]
 //! ```
 //!
 //! Radii are normal between `R_min` and `1.66 R_min` (the study's law), porosity 0.16, 0.1 MPa,
 //! `E_c` 7 GPa. With a file name the packing is saved as a specimen file (or loaded, if the file
 //! exists and was made with the same parameters). `--shrink` installs the isotropic stress with
-//! `StressInstall::Shrink`, which boxes of a few thousand disks need: the study's fine block,
-//! `0.3 0.6 1.2e-3 1 --shrink` (18,631 disks, as many as a 50 x 100 mm box at `R_min` 0.2 mm),
-//! then takes 44,550 steps, about 80 s of one core in a release build (`docs/benchmarks.md`,
-//! "Genesis speed").
+//! `StressInstall::Shrink`, which boxes of a few thousand disks need, `--shrink-direct` with
+//! `StressInstall::ShrinkDirect`: the study's fine block, `0.3 0.6 1.2e-3 1 --shrink` (18,631
+//! disks, as many as a 50 x 100 mm box at `R_min` 0.2 mm), takes 113,550 steps, about 195 s
+//! of one core in a release build, and 44,550 steps, about 80 s, with `--shrink-direct`
+//! (`docs/benchmarks.md`, "Genesis speed").
 
 use hfdem_specimen::{
     generate, load_or_generate, GenesisParams, Packing, RadiusDistribution, RadiusLaw,
@@ -34,9 +35,13 @@ fn number(args: &[String], k: usize, name: &str) -> Result<Option<f64>, String> 
 fn main() -> ExitCode {
     let all: Vec<String> = std::env::args().skip(1).collect();
     let shrink = all.iter().any(|a| a == "--shrink");
-    let args: Vec<String> = all.into_iter().filter(|a| a != "--shrink").collect();
+    let direct = all.iter().any(|a| a == "--shrink-direct");
+    let args: Vec<String> = all
+        .into_iter()
+        .filter(|a| a != "--shrink" && a != "--shrink-direct")
+        .collect();
     let usage =
-        "usage: genesis_box <width_m> <height_m> <min_radius_m> [seed] [specimen.json] [--shrink]";
+        "usage: genesis_box <width_m> <height_m> <min_radius_m> [seed] [specimen.json] [--shrink | --shrink-direct]";
     let parsed = (|| -> Result<GenesisParams, String> {
         let need = |k, name| number(&args, k, name)?.ok_or_else(|| format!("{name} missing"));
         let seed = number(&args, 3, "seed")?.unwrap_or(1.0);
@@ -52,7 +57,9 @@ fn main() -> ExitCode {
                 law: RadiusLaw::Normal,
             },
             seed: seed as u64,
-            stress_install: if shrink {
+            stress_install: if direct {
+                StressInstall::ShrinkDirect
+            } else if shrink {
                 StressInstall::Shrink
             } else {
                 StressInstall::Servo

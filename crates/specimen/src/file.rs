@@ -17,17 +17,16 @@ use std::path::{Path, PathBuf};
 /// The `format` tag of a specimen file.
 pub const SPECIMEN_FORMAT: &str = "hfdem-specimen";
 /// The version this build writes and reads. (Raise it when genesis makes other packings from
-/// the same parameters, so that an old file asks to be regenerated.) Version 2: the
-/// `StressInstall::Shrink` genesis runs no servo before floater elimination and takes a larger
-/// time step (`hfdem_specimen::genesis` docs); `Servo` packings did not change, so their
-/// version-1 files are still read ([`reads_version`]).
+/// the same parameters, so that an old file asks to be regenerated.) Version 2 added
+/// `StressInstall::ShrinkDirect` (`hfdem_specimen::genesis` docs); `Servo` and `Shrink`
+/// packings did not change, so their version-1 files are still read ([`reads_version`]).
 pub const SPECIMEN_VERSION: u32 = 2;
 
 /// Whether this build reads a file of `version` whose packing was made with `install`: the
-/// current version, or version 1 for `StressInstall::Servo` (whose packings version 2 left
-/// bit for bit as they were); a version-1 `Shrink` file asks to be regenerated.
+/// current version, or version 1 for `StressInstall::Servo` and `Shrink` (whose packings
+/// version 2 left bit for bit as they were; `ShrinkDirect` has no version-1 files).
 pub fn reads_version(version: u64, install: StressInstall) -> bool {
-    version == SPECIMEN_VERSION as u64 || (version == 1 && install == StressInstall::Servo)
+    version == SPECIMEN_VERSION as u64 || (version == 1 && install != StressInstall::ShrinkDirect)
 }
 
 /// The file's content.
@@ -286,12 +285,17 @@ mod tests {
     #[test]
     fn version_1_is_read_for_servo_files_only() {
         assert_eq!(SPECIMEN_VERSION, 2);
-        for install in [StressInstall::Servo, StressInstall::Shrink] {
+        for install in [
+            StressInstall::Servo,
+            StressInstall::Shrink,
+            StressInstall::ShrinkDirect,
+        ] {
             assert!(reads_version(2, install));
             assert!(!reads_version(0, install));
             assert!(!reads_version(3, install));
         }
         assert!(reads_version(1, StressInstall::Servo));
-        assert!(!reads_version(1, StressInstall::Shrink));
+        assert!(reads_version(1, StressInstall::Shrink));
+        assert!(!reads_version(1, StressInstall::ShrinkDirect));
     }
 }

@@ -11,8 +11,9 @@
 //!    back off until the stress is within tolerance of `sigma_0` with the packing in
 //!    equilibrium. With [`StressInstall::Shrink`] the radii of all particles shrink by one
 //!    factor per round, walls held, until the stress is within 1.2 `sigma_0` (Potyondy &
-//!    Cundall 2004, sec. 3.1, step 2: the radii "are changed uniformly"), and the floaters are
-//!    taken up from there (the servo walls finish at the end of step 4);
+//!    Cundall 2004, sec. 3.1, step 2: the radii "are changed uniformly"), and the servo walls
+//!    then finish; [`StressInstall::ShrinkDirect`] takes the floaters up straight from the
+//!    shrunk packing (the servo walls finish at the end of step 4);
 //! 4. **floaters**: particles with fewer than `min_contacts` particle contacts grow in steps of
 //!    2 % (at most to 1.5 times their drawn radius) until they have enough, as in PFC's floater
 //!    elimination; the stress is then brought back to `sigma_0` as in step 3, the servo walls
@@ -22,8 +23,9 @@
 //! a few thousand disks or more then flows for a long time (its stress stays anisotropic and its
 //! unbalanced force ratio above 1e-2 for 2e5 steps: 4,660 disks fail after 190 s) and never
 //! meets the equilibrium criterion. Shrinking unloads every contact at once and the packing keeps
-//! its structure: the study's fine 30 x 60 cm block (18,631 disks) takes about 45,000 steps,
-//! 80 s of one core (release build; `docs/benchmarks.md`, "Genesis speed"). At the end the
+//! its structure: the study's fine 30 x 60 cm block (18,631 disks) takes 113,550 steps, about
+//! 195 s of one core with `Shrink`, and 44,550 steps, about 80 s, with `ShrinkDirect` (release
+//! build; `docs/benchmarks.md`, "Genesis speed"). At the end the
 //! shrinks (1-3 % of the radii in all) are undone by scaling the whole packing, positions,
 //! radii and box, by the inverse factor: with `k_n = 2 E_c t` a 2D packing's stresses do not
 //! depend on its length scale, so it keeps its stress and the drawn radii, in a box a little
@@ -37,9 +39,10 @@
 //! `Servo`,
 //! the protocol their references were checked with.
 //!
-//! Two things make `Shrink` cheaper than a shrink followed by the servo of `Servo` (specimen
-//! file version 2; the packings of version 1 took 113,550 steps for the fine block, these
-//! 44,550):
+//! Two things make `ShrinkDirect` cheaper than `Shrink` (it came with specimen file version 2;
+//! `Shrink` and `Servo` packings are those of version 1, bit for bit, and keep every measured
+//! figure of the hydraulic and lab cases; `ShrinkDirect` makes other packings of the same
+//! criteria, so a case moves to it only with its figures measured again):
 //!
 //! - no servo between the shrink and floater elimination. Floaters grow with the walls held,
 //!   which takes the packing from `sigma_0` back to about 200 `sigma_0` (20 MPa in the fine
@@ -52,8 +55,8 @@
 //!   springs Gershgorin's theorem gives the leapfrog's limit `2 / omega_max >= sqrt(2)
 //!   sqrt(m_i / sum k_n)`; the shear springs (`k_s = k_n / 2.5`) and the rotations take part
 //!   of it, and genesis has no friction or dashpots. The bound is recomputed every 50 steps as
-//!   before; the fine block and the tests' boxes run stably at 0.8. `Servo` keeps 0.5, so its
-//!   packings (those of the lab cases and their references) keep their bits.
+//!   before; the fine block and the tests' boxes run stably at 0.8. `Servo` and `Shrink` keep
+//!   0.5, so their packings keep their bits.
 //!
 //! Bonds are not part of the packing: they are installed on the loaded packing by the test that
 //! uses it (`hfdem_bonds::install_bonds`), so one packing serves every bond calibration.
@@ -86,10 +89,16 @@ pub enum StressInstall {
     Servo,
     /// The radii of all particles shrink by one factor per round, walls held, to within
     /// 1.2 `sigma_0` (Potyondy & Cundall 2004, sec. 3.1, step 2: the radii "are changed
-    /// uniformly"); floater elimination follows, and the servo walls finish after it. Settles
-    /// boxes of any size, at a larger time step than `Servo` (module docs); the shrinks are
-    /// undone at the end by scaling the whole packing.
+    /// uniformly"); the servo walls then install `sigma_0` in equilibrium, floater elimination
+    /// follows, and a second shrink and the servo walls finish. Settles boxes of any size; the
+    /// shrinks are undone at the end by scaling the whole packing. The packings of every
+    /// hydraulic figure in `docs/physics.md` were made this way (specimen file version 1).
     Shrink,
+    /// `Shrink` without the servo between the first shrink and floater elimination (Potyondy &
+    /// Cundall's order: stress, then floaters) and at 0.8 of the step bound instead of 0.5
+    /// (module docs): the study's fine block in 44,550 steps instead of 113,550, a different
+    /// packing of the same criteria (porosity, final stress and equilibrium, floaters).
+    ShrinkDirect,
 }
 
 /// Genesis parameters of a rectangular specimen (SI units). Disk specimens (Brazilian tests)
@@ -475,28 +484,34 @@ pub fn contact_counts(state: &State) -> Vec<u32> {
 /// PFC local damping of every genesis phase.
 const GENESIS_LOCAL_DAMPING: f64 = 0.7;
 
-/// Safety factor of the automatic time step of a [`StressInstall::Servo`] genesis (the
-/// default of the pipeline's examples and the scenarios).
+/// Safety factor of the automatic time step of a [`StressInstall::Servo`] or
+/// [`StressInstall::Shrink`] genesis (the default of the pipeline's examples and the
+/// scenarios).
 const SERVO_SAFETY_FACTOR: f64 = 0.5;
 
-/// Safety factor of the automatic time step of a [`StressInstall::Shrink`] genesis (module
-/// docs): PFC's default fraction of the critical step.
+/// Safety factor of the automatic time step of a [`StressInstall::ShrinkDirect`] genesis
+/// (module docs): PFC's default fraction of the critical step.
 pub const SHRINK_SAFETY_FACTOR: f64 = 0.8;
 
 impl StressInstall {
     /// Safety factor of the automatic time step genesis runs with (module docs).
     pub fn safety_factor(self) -> f64 {
         match self {
-            StressInstall::Servo => SERVO_SAFETY_FACTOR,
-            StressInstall::Shrink => SHRINK_SAFETY_FACTOR,
+            StressInstall::Servo | StressInstall::Shrink => SERVO_SAFETY_FACTOR,
+            StressInstall::ShrinkDirect => SHRINK_SAFETY_FACTOR,
         }
     }
 
     /// Whether the servo walls also install `sigma_0` before floater elimination (module docs,
-    /// steps 3 and 4): `Servo` does; `Shrink` goes from its shrink to the floaters, and its
-    /// servo walls run once, at the end.
+    /// steps 3 and 4): `Servo` and `Shrink` do; `ShrinkDirect` goes from its shrink to the
+    /// floaters, and its servo walls run once, at the end.
     pub fn servo_before_floaters(self) -> bool {
-        self == StressInstall::Servo
+        self != StressInstall::ShrinkDirect
+    }
+
+    /// Whether the radii shrink uniformly to the stress (`Shrink`, `ShrinkDirect`).
+    pub fn shrinks(self) -> bool {
+        self != StressInstall::Servo
     }
 }
 
@@ -762,7 +777,7 @@ pub fn generate(
     }
     // 3. isotropic stress: servo walls, or a uniform shrink (whose servo walls run once, at the
     // end of step 4: module docs)
-    if p.stress_install == StressInstall::Shrink {
+    if p.stress_install.shrinks() {
         run.shrink_to_stress(p, "isotropic stress (shrink)")?;
     }
     if p.stress_install.servo_before_floaters() {
@@ -799,7 +814,7 @@ pub fn generate(
         run.relax(&mut pipe, 1e-2, 200, 2000, "floater elimination")?;
         progress(GenesisPhase::Floaters, (round + 1) as f64 / rounds as f64);
     }
-    if p.stress_install == StressInstall::Shrink {
+    if p.stress_install.shrinks() {
         run.shrink_to_stress(p, "floater elimination (shrink)")?;
     }
     let mut pipe = run.pipeline("servo")?;
@@ -859,17 +874,21 @@ pub fn generate(
 mod tests {
     use super::*;
 
-    /// `Servo` keeps the step and the servo before the floaters of specimen version 1 (its
-    /// packings keep their bits); `Shrink` runs at PFC's 0.8, below the leapfrog's limit for
-    /// the normal springs, `sqrt(2)` in units of the per-particle bound `sqrt(m / sum k_n)`
-    /// (module docs), and goes from the shrink to the floaters.
+    /// `Servo` and `Shrink` keep the step and the servo before the floaters of specimen
+    /// version 1 (their packings keep their bits); `ShrinkDirect` runs at PFC's 0.8, below
+    /// the leapfrog's limit for the normal springs, `sqrt(2)` in units of the per-particle
+    /// bound `sqrt(m / sum k_n)` (module docs), and goes from the shrink to the floaters.
     #[test]
     fn each_install_has_its_step_and_its_servo() {
-        assert_eq!(StressInstall::Servo.safety_factor(), 0.5);
-        assert!(StressInstall::Servo.servo_before_floaters());
-        let shrink = StressInstall::Shrink.safety_factor();
-        assert_eq!(shrink, SHRINK_SAFETY_FACTOR);
-        assert!(shrink > 0.5 && shrink < 2f64.sqrt());
-        assert!(!StressInstall::Shrink.servo_before_floaters());
+        for kept in [StressInstall::Servo, StressInstall::Shrink] {
+            assert_eq!(kept.safety_factor(), 0.5);
+            assert!(kept.servo_before_floaters());
+        }
+        assert!(!StressInstall::Servo.shrinks());
+        let direct = StressInstall::ShrinkDirect;
+        assert_eq!(direct.safety_factor(), SHRINK_SAFETY_FACTOR);
+        assert!(direct.safety_factor() > 0.5 && direct.safety_factor() < 2f64.sqrt());
+        assert!(!direct.servo_before_floaters());
+        assert!(direct.shrinks() && StressInstall::Shrink.shrinks());
     }
 }

@@ -2,7 +2,7 @@
 //!
 //! | item | kind | what | source |
 //! |---|---|---|---|
-//! | [`generate`] | set-up | PFC material genesis: fill, radius expansion to a target porosity, isotropic stress installed by servo walls (or by a uniform shrink of the radii, `StressInstall::Shrink`, whose servo walls finish after floater elimination), floater elimination | Potyondy & Cundall 2004, sec. 3.1; `docs/physics.md#genesis` |
+//! | [`generate`] | set-up | PFC material genesis: fill, radius expansion to a target porosity, isotropic stress installed by servo walls (or by a uniform shrink of the radii, `StressInstall::Shrink`, or `ShrinkDirect`, whose servo walls finish after floater elimination), floater elimination | Potyondy & Cundall 2004, sec. 3.1; `docs/physics.md#genesis` |
 //! | [`SpecimenFile`], [`load_or_generate`] | file | a packing saved once, versioned, checked against the genesis parameters that made it | — |
 //! | [`LoadFrame`] | stage, phase Monitor | two pairs of walls: held, closing at a speed (platens), or servo-controlled to a stress | PFC2D wall servo (Itasca); Potyondy & Cundall 2004 |
 //! | [`read_frame`] | measurement | wall stresses `sigma = F / L` (t = 1 m) and the frame size | — |

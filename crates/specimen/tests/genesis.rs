@@ -29,7 +29,11 @@ fn tmp(name: &str) -> PathBuf {
 #[test]
 fn genesis_installs_the_stress_and_takes_up_floaters() {
     let mut counts = Vec::new();
-    for install in [StressInstall::Servo, StressInstall::Shrink] {
+    for install in [
+        StressInstall::Servo,
+        StressInstall::Shrink,
+        StressInstall::ShrinkDirect,
+    ] {
         counts.push(installs_the_stress(install));
     }
     // the same drawn disks either way
@@ -139,13 +143,13 @@ fn specimen_files_round_trip_and_bad_files_get_clear_errors() {
     assert!(e.contains("genesis.radii.radius_ratio = 1.66"), "{e}");
 
     // a future version, and older ones (made by another genesis protocol): version 1 is read
-    // for a Servo genesis (unchanged by version 2), refused for a Shrink one
+    // for a Servo or Shrink genesis (unchanged by version 2), refused for a ShrinkDirect one
     let text = std::fs::read_to_string(&path).unwrap();
     let this = format!("\"version\":{SPECIMEN_VERSION}");
     assert!(text.contains(&this), "the file names its version");
     let servo = "\"stress_install\":\"Servo\"";
     assert!(text.contains(servo), "the file names its install");
-    let shrink_text = text.replace(servo, "\"stress_install\":\"Shrink\"");
+    let shrink_text = text.replace(servo, "\"stress_install\":\"ShrinkDirect\"");
     for (other, text) in [(SPECIMEN_VERSION + 1, &text), (0, &text), (1, &shrink_text)] {
         let changed = tmp("other-version.json");
         std::fs::write(
@@ -197,7 +201,11 @@ fn specimen_files_round_trip_and_bad_files_get_clear_errors() {
 /// creep towards their energy minimum.)
 #[test]
 fn a_generated_packing_stays_at_rest_between_held_walls() {
-    for install in [StressInstall::Servo, StressInstall::Shrink] {
+    for install in [
+        StressInstall::Servo,
+        StressInstall::Shrink,
+        StressInstall::ShrinkDirect,
+    ] {
         stays_at_rest(install);
     }
 }
