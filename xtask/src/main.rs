@@ -272,9 +272,21 @@ fn run(args: RunArgs) -> ExitCode {
         return ExitCode::from(2);
     }
     println!("summary: {}", out.join("summary.json").display());
+    // a plot with no finite point (a sweep whose points all failed to fracture, say) gets its
+    // CSV and a note instead of a PNG; the run's other outputs are still written
+    let empty = |e: &anyhow::Error| {
+        matches!(
+            e.downcast_ref::<viz::VizError>(),
+            Some(viz::VizError::Empty(_))
+        )
+    };
     for series in &summary.series {
         match write_series(&out, series) {
             Ok((csv, png)) => println!("series: {} {}", csv.display(), png.display()),
+            Err(e) if empty(&e) => println!(
+                "series: {} (no PNG: {e})",
+                out.join(format!("{}.csv", series.name)).display()
+            ),
             Err(e) => {
                 eprintln!("error: series {}: {e}", series.name);
                 return ExitCode::from(2);
@@ -284,6 +296,10 @@ fn run(args: RunArgs) -> ExitCode {
     for figure in &summary.figures {
         match write_figure(&out, figure) {
             Ok((csv, png)) => println!("figure: {} {}", csv.display(), png.display()),
+            Err(e) if empty(&e) => println!(
+                "figure: {} (no PNG: {e})",
+                out.join(format!("{}.csv", figure.name)).display()
+            ),
             Err(e) => {
                 eprintln!("error: figure {}: {e}", figure.name);
                 return ExitCode::from(2);

@@ -381,3 +381,52 @@ fn calibrate_reaches_a_reachable_target_and_names_an_unreachable_one() {
     assert_eq!(code, 1, "{out}");
     assert!(out.contains("cannot be reached"), "{out}");
 }
+
+/// A sweep whose points all fail (confinement held to an unreachable criterion on a small
+/// block) still writes its table and the CSV of each figure (no PNG: nothing to plot) and
+/// exits 1 for the failed points, not 2.
+#[test]
+fn a_sweep_of_failed_points_writes_its_table_and_exits_1() {
+    let dir = tmp("failed-sweep");
+    let file = format!(
+        "setup.base.specimen.file=\"{}/block-{{seed}}.json\"",
+        dir.display()
+    );
+    let args = [
+        "run",
+        "hydrofrac-viscosity",
+        "--out",
+        dir.to_str().unwrap(),
+        "--set",
+        "setup.base.specimen.genesis.width_m=0.03",
+        "--set",
+        "setup.base.specimen.genesis.height_m=0.03",
+        "--set",
+        &file,
+        "--set",
+        "setup.base.borehole_radius_m=4e-3",
+        "--set",
+        "setup.base.tension=Given(tensile_strength_pa: 3.6e6)",
+        "--set",
+        "setup.base.specimen.genesis.radii.min_radius_m=0.8e-3",
+        "--set",
+        "setup.base.specimen.genesis.stress_install=Servo",
+        "--set",
+        "setup.base.start.max_steps=1000",
+        "--set",
+        "setup.base.start.unbalanced_force_ratio=1e-12",
+        "--set",
+        "setup.viscosities_pa_s=[1e-3]",
+        "--set",
+        "setup.apertures_m=[0.0]",
+    ];
+    let (code, out, err) = xtask(&args);
+    assert_eq!(code, 1, "{out}\n{err}");
+    assert!(out.contains("no PNG: nothing to plot"), "{out}");
+    let table = std::fs::read_to_string(dir.join("viscosity-sweep.csv")).unwrap();
+    assert!(
+        table.lines().nth(1).is_some_and(|l| l.contains("failed: ")),
+        "{table}"
+    );
+    assert!(dir.join("breakdown-vs-viscosity.csv").exists());
+}
