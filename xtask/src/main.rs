@@ -689,11 +689,16 @@ fn write_summary(dir: &Path, s: &RunSummary) -> std::io::Result<()> {
 }
 
 /// A progress bar on stderr, shown only on a terminal and only once a run has taken 2 s.
+/// The run's progress on stderr: a bar on a terminal; otherwise (a log file, a batch job) a
+/// line at a further 10 % at most every 10 s, and at least every 5 minutes.
 struct Progress {
     start: std::time::Instant,
     bar: Option<indicatif::ProgressBar>,
     enabled: bool,
     name: String,
+    /// Off a terminal: the tenths reported so far and when the last line was written.
+    tenths: i64,
+    last_line: std::time::Instant,
 }
 
 impl Progress {
@@ -703,11 +708,26 @@ impl Progress {
             bar: None,
             enabled: std::io::stderr().is_terminal(),
             name: name.to_string(),
+            tenths: 0,
+            last_line: std::time::Instant::now(),
         }
     }
 
     fn update(&mut self, fraction: f64) {
         if !self.enabled {
+            let tenths = (fraction.clamp(0.0, 1.0) * 10.0).floor() as i64;
+            let elapsed = self.start.elapsed().as_secs_f64();
+            let quiet = self.last_line.elapsed().as_secs_f64();
+            if (tenths > self.tenths && quiet > 10.0) || quiet > 300.0 {
+                eprintln!(
+                    "{}: {:.0} % after {:.0} s",
+                    self.name,
+                    100.0 * fraction.clamp(0.0, 1.0),
+                    elapsed
+                );
+                self.tenths = tenths;
+                self.last_line = std::time::Instant::now();
+            }
             return;
         }
         if self.bar.is_none() && self.start.elapsed().as_secs_f64() > 2.0 {

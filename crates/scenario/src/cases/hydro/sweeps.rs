@@ -49,52 +49,47 @@ pub(super) fn run_points(
 ) -> Result<Vec<Result<Point, ScenarioError>>, ScenarioError> {
     let base_dir = ctx.base_dir.clone();
     let interrupt = ctx.interrupt.clone();
-    let done = std::sync::atomic::AtomicUsize::new(0);
     let n = cases.len();
-    let results: Vec<Result<Point, ScenarioError>> = cases
-        .par_iter()
-        .enumerate()
-        .map(|(k, (h, stop))| {
-            let mut quiet = |_: f64| {};
-            let mut c = CaseContext::new(&mut quiet);
-            c.base_dir = base_dir.clone();
-            c.interrupt = interrupt.clone();
-            let started = std::time::Instant::now();
-            // a failed point names itself: which of the sweep's runs, with what fluid and loading
-            let which = || {
-                format!(
-                    "point {} of {n} (viscosity {:e} Pa s, w0 {:e} m, injection {:?})",
-                    k + 1,
-                    h.fluid.viscosity_pa_s,
-                    h.fluid.initial_aperture_m,
-                    h.injection
-                )
-            };
-            let inj = inject(sc, h, *stop, &mut c).map_err(|e| match e {
-                ScenarioError::Unstable(m) => ScenarioError::Unstable(format!("{}: {m}", which())),
-                ScenarioError::Setup(m) => ScenarioError::Setup(format!("{}: {m}", which())),
-                other => other,
-            })?;
-            let wall_s = started.elapsed().as_secs_f64();
-            done.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-            let [_, i, m] = inj.readout.steps_by_update;
-            Ok(Point {
-                figures: analyse(&inj),
-                steps: inj.state.clock.step,
-                sim_time_s: inj.state.clock.time_s,
-                particles: inj.state.particles.len(),
-                fingerprint: super::final_fingerprint(&inj),
-                stop: inj.stop_reason.clone(),
-                mass_error: inj.readout.mass_balance_error_over_injected(),
-                implicit_steps: i + m,
-                dt_s: inj.state.clock.dt_s,
-                dt_bound: inj.state.clock.dt_bound.clone(),
-                crack_map: super::fracture_map("crack-map", &inj),
-                wall_s,
-            })
-        })
-        .collect();
-    ctx.progress(done.load(std::sync::atomic::Ordering::Relaxed) as f64 / n as f64);
+    // the points report their progress through a channel; the calling thread passes the mean
+    // over the points to the runner's progress (it cannot be shared with the workers)
+    let (tx, rx) = std::sync::mpsc::channel::<(usize, f64)>();
+    let mut results: Option<Vec<Result<Point, ScenarioError>>> = None;
+    rayon::in_place_scope(|scope| {
+        let out = &mut results;
+        scope.spawn(move |_| {
+            let runs = cases
+                .par_iter()
+                .enumerate()
+                .map_with(tx, |tx, (k, (h, stop))| {
+                    let mut report = |f: f64| {
+                        let _ = tx.send((k, f));
+                    };
+                    let run = run_point(sc, h, *stop, k, n, &base_dir, &interrupt, &mut report);
+                    let _ = tx.send((k, 1.0));
+                    run
+                })
+                .collect();
+            *out = Some(runs);
+        });
+        let mut done = vec![0.0f64; n];
+        loop {
+            match rx.try_recv() {
+                Ok((k, f)) => {
+                    done[k] = done[k].max(f.clamp(0.0, 1.0));
+                    ctx.progress(done.iter().sum::<f64>() / n as f64);
+                }
+                Err(std::sync::mpsc::TryRecvError::Disconnected) => break,
+                Err(std::sync::mpsc::TryRecvError::Empty) => {
+                    // on a pool's worker thread, help with the points (a 1-thread pool has no
+                    // other); off the pool, wait a little
+                    if !matches!(rayon::yield_now(), Some(rayon::Yield::Executed)) {
+                        std::thread::sleep(std::time::Duration::from_millis(20));
+                    }
+                }
+            }
+        }
+    });
+    let results = results.unwrap_or_default();
     if let Some(e) = results.iter().find_map(|r| {
         r.as_ref()
             .err()
@@ -103,6 +98,56 @@ pub(super) fn run_points(
         return Err(ScenarioError::Interrupted(e.to_string()));
     }
     Ok(results)
+}
+
+/// Runs point `k` of `n` (`h`, stopped after `stop` cracks of the borehole fracture if given),
+/// reporting its progress to `report`.
+#[allow(clippy::too_many_arguments)]
+fn run_point(
+    sc: &Scenario,
+    h: &Hydrofrac,
+    stop: Option<usize>,
+    k: usize,
+    n: usize,
+    base_dir: &std::path::Path,
+    interrupt: &std::sync::Arc<std::sync::atomic::AtomicBool>,
+    report: &mut dyn FnMut(f64),
+) -> Result<Point, ScenarioError> {
+    let mut c = CaseContext::new(report);
+    c.base_dir = base_dir.to_path_buf();
+    c.interrupt = interrupt.clone();
+    let started = std::time::Instant::now();
+    // a failed point names itself: which of the sweep's runs, with what fluid and loading
+    let which = || {
+        format!(
+            "point {} of {n} (viscosity {:e} Pa s, w0 {:e} m, injection {:?})",
+            k + 1,
+            h.fluid.viscosity_pa_s,
+            h.fluid.initial_aperture_m,
+            h.injection
+        )
+    };
+    let inj = inject(sc, h, stop, &mut c).map_err(|e| match e {
+        ScenarioError::Unstable(m) => ScenarioError::Unstable(format!("{}: {m}", which())),
+        ScenarioError::Setup(m) => ScenarioError::Setup(format!("{}: {m}", which())),
+        other => other,
+    })?;
+    let wall_s = started.elapsed().as_secs_f64();
+    let [_, i, m] = inj.readout.steps_by_update;
+    Ok(Point {
+        figures: analyse(&inj),
+        steps: inj.state.clock.step,
+        sim_time_s: inj.state.clock.time_s,
+        particles: inj.state.particles.len(),
+        fingerprint: super::final_fingerprint(&inj),
+        stop: inj.stop_reason.clone(),
+        mass_error: inj.readout.mass_balance_error_over_injected(),
+        implicit_steps: i + m,
+        dt_s: inj.state.clock.dt_s,
+        dt_bound: inj.state.clock.dt_bound.clone(),
+        crack_map: super::fracture_map("crack-map", &inj),
+        wall_s,
+    })
 }
 
 /// The points of `runs` that completed, or the first point's error when one did not (for a
