@@ -11,6 +11,7 @@
 //! - [`specimen`] (`hfdem-specimen`): specimen genesis, specimen files, the load frame;
 //! - [`lubrication`] (`hfdem-lubrication`): squeeze films and the drag of a fluid at rest;
 //! - [`hydro`] (`hfdem-hydro`): the pore-network fluid;
+//! - [`thermal`] (`hfdem-thermal`): heat conduction through the pipes of bonded rock;
 //! - [`lab`] (`hfdem-lab`): the lab tests of bonded rock (compression, tension, Brazilian) and
 //!   the measurements on their curves and crack patterns;
 //! - [`record`] (`hfdem-record`): MCAP recordings;
@@ -29,4 +30,5 @@ pub use hfdem_particles as particles;
 pub use hfdem_record as record;
 pub use hfdem_scenario as scenario;
 pub use hfdem_specimen as specimen;
+pub use hfdem_thermal as thermal;
 pub use hfdem_viz as viz;

@@ -1,0 +1,616 @@
+//! The `Conduction` stage: explicit heat conduction through the pipes of the contact/bond
+//! graph (thesis Eqs. 2.28-2.31), with held-temperature and given-flux boundaries.
+
+use hfdem_core::{Access, DataId, DtBound, Field, Phase, Stage, StageError, State};
+
+use crate::boundary::{BoundaryKind, ThermalBoundary};
+use crate::data::ThermalState;
+use crate::pipes::{pipe_conductance_w_k, reservoir_step_bound_s, uniform_eta_k_per_w_m, PipeList};
+use crate::{HELD, SUPPLIED};
+
+/// The volume `V` of thesis Eq. 2.39 (an area times the 1 m depth).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SpecimenArea {
+    /// The bounding box of the disks (`min(x - R)` to `max(x + R)` on each axis), as built.
+    BoundingBox,
+    /// This area, m^2 (> 0), for example the inner area of a specimen's walls.
+    GivenM2(f64),
+}
+
+/// How the resistance per unit length `eta` of the pipes is set.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum PipeResistance {
+    /// One `eta` for every pipe, from a target macroscopic conductivity `k` and the pipes
+    /// present when the pipeline is built: `eta = sum_p L_p / (2 V k)` (thesis Eq. 2.39,
+    /// [`crate::pipes::uniform_eta_k_per_w_m`]), the usual PFC2D choice. `eta` then stays
+    /// fixed (a material constant): pipes that appear or vanish later change the conductance.
+    FromConductivity {
+        /// Target conductivity `k`, W/(m K) (> 0; granite at 200 C: 3, thesis Table 3).
+        conductivity_w_m_k: f64,
+        /// The volume of Eq. 2.39.
+        area: SpecimenArea,
+    },
+    /// This `eta` for every pipe, K/(W m) (> 0).
+    Uniform {
+        /// Resistance per unit length, K/(W m).
+        eta_k_per_w_m: f64,
+    },
+}
+
+/// Parameters of [`Conduction`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ConductionParams {
+    /// Pipe resistance.
+    pub resistance: PipeResistance,
+    /// Temperature of every particle when the state holds no [`ThermalState`], K (> 0).
+    pub initial_kelvin: f64,
+    /// Specific heat of every particle when the state holds no [`ThermalState`], J/(kg K)
+    /// (> 0; granite: 1050, thesis Table 3).
+    pub specific_heat_j_kg_k: f64,
+    /// Boundary conditions, applied in this order (a particle in two held sets ends at the
+    /// later one's temperature); every other particle is insulated.
+    pub boundaries: Vec<ThermalBoundary>,
+    /// Whether a pair whose bond broke (in the crack log) conducts nothing even while the two
+    /// particles touch. `false` (PFC2D): a closed crack conducts through its contact; an open
+    /// crack (neither bond nor contact) never conducts.
+    pub cracks_insulate: bool,
+}
+
+impl Default for ConductionParams {
+    fn default() -> Self {
+        Self {
+            resistance: PipeResistance::FromConductivity {
+                conductivity_w_m_k: 3.0,
+                area: SpecimenArea::BoundingBox,
+            },
+            initial_kelvin: 293.15,
+            specific_heat_j_kg_k: 1050.0,
+            boundaries: Vec::new(),
+            cracks_insulate: false,
+        }
+    }
+}
+
+/// Heat conduction between the particles' heat reservoirs through thermal pipes (PFC2D
+/// thermal option; thesis ch. 2.5, Eqs. 2.28-2.31), explicit.
+///
+/// Each step: the pipes are gathered (every touching contact and intact bond,
+/// [`PipeList::gather`]), each carries `Q_p = (T_i - T_j) / (eta L_p)` (Eq. 2.29), each
+/// reservoir is advanced by forward Euler, `T_i <- T_i + dt (-sum_p Q_p + Q_v,i) / (m_i c_i)`
+/// (Eqs. 2.28, 2.30, 2.31), the given fluxes entering as `Q_v`, and the held particles are reset
+/// to their temperatures. The step bound is `min_i m_i c_i / sum_p G_p` over the particles that
+/// are not held ([`reservoir_step_bound_s`]), reported to the pipeline in `stable_dt`.
+///
+/// Phase Force: list it after `LinearContact` and `ParallelBonds` (it reads their contact and
+/// bond lists of this step). Reads the positions, contacts, bonds (and the crack log when
+/// cracks insulate); writes [`ThermalState`]; books [`HELD`] and [`SUPPLIED`].
+#[derive(Debug, Clone)]
+pub struct Conduction {
+    params: ConductionParams,
+    eta_k_per_w_m: f64,
+    pipes: PipeList,
+    /// Net power into each particle this step, W (scratch).
+    net_w: Vec<f64>,
+    /// The particles of each boundary.
+    sets: Vec<Vec<u32>>,
+    /// Whether each particle is held (excluded from the step bound).
+    held: Vec<bool>,
+    /// Heat each boundary put into the particles so far, J.
+    boundary_heat_j: Vec<f64>,
+}
+
+impl Conduction {
+    /// The stage with these parameters (checked when the pipeline is built).
+    pub fn new(params: ConductionParams) -> Self {
+        Self {
+            params,
+            eta_k_per_w_m: f64::NAN,
+            pipes: PipeList::default(),
+            net_w: Vec::new(),
+            sets: Vec::new(),
+            held: Vec::new(),
+            boundary_heat_j: Vec::new(),
+        }
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &ConductionParams {
+        &self.params
+    }
+
+    /// The pipes' resistance per unit length `eta`, K/(W m) (set when the pipeline is built).
+    pub fn eta_k_per_w_m(&self) -> f64 {
+        self.eta_k_per_w_m
+    }
+
+    /// The pipes of the last step (or of the set-up).
+    pub fn pipes(&self) -> &PipeList {
+        &self.pipes
+    }
+
+    /// The particles of boundary `b` (indices, increasing), as resolved at set-up.
+    pub fn boundary_particles(&self, b: usize) -> &[u32] {
+        &self.sets[b]
+    }
+
+    /// Heat each boundary has put into the particles so far, J per metre of depth (negative
+    /// where it drew heat out), in the order of `params.boundaries`.
+    pub fn boundary_heat_j(&self) -> &[f64] {
+        &self.boundary_heat_j
+    }
+
+    fn bad(message: String) -> StageError {
+        StageError::Setup {
+            stage: "thermal-conduction".into(),
+            message,
+        }
+    }
+}
+
+fn positive(name: &str, v: f64, unit: &str) -> Result<(), StageError> {
+    if v > 0.0 && v.is_finite() {
+        Ok(())
+    } else {
+        Err(Conduction::bad(format!(
+            "{name} = {v}, valid range > 0 {unit}"
+        )))
+    }
+}
+
+impl Stage for Conduction {
+    fn name(&self) -> &str {
+        "thermal-conduction"
+    }
+
+    fn phase(&self) -> Phase {
+        Phase::Force
+    }
+
+    fn access(&self) -> Vec<Access> {
+        let mut a = vec![
+            Access::Read(Field::Kinematics),
+            Access::Read(Field::Contacts),
+            Access::Read(Field::Bonds),
+            Access::Write(Field::Data(DataId::of::<ThermalState>())),
+            Access::Accumulate(Field::Ledger),
+        ];
+        if self.params.cracks_insulate {
+            a.push(Access::Read(Field::Cracks));
+        }
+        a
+    }
+
+    fn setup(&mut self, state: &mut State) -> Result<(), StageError> {
+        let n = state.particles.len();
+        let p = &self.params;
+        // the reservoirs: given, or uniform
+        let t = match state.resources.remove::<ThermalState>() {
+            Some(t) => t,
+            None => {
+                positive("initial_kelvin", p.initial_kelvin, "K")?;
+                positive("specific_heat_j_kg_k", p.specific_heat_j_kg_k, "J/(kg K)")?;
+                ThermalState::uniform(n, p.initial_kelvin, p.specific_heat_j_kg_k)
+            }
+        };
+        if t.specific_heat_j_kg_k.len() != t.kelvin.len() {
+            return Err(Self::bad(format!(
+                "ThermalState has {} temperatures but {} specific heats",
+                t.kelvin.len(),
+                t.specific_heat_j_kg_k.len()
+            )));
+        }
+        if t.kelvin.len() == n {
+            for i in 0..n {
+                positive(&format!("temperature of particle {i}"), t.kelvin[i], "K")?;
+                positive(
+                    &format!("specific heat of particle {i}"),
+                    t.specific_heat_j_kg_k[i],
+                    "J/(kg K)",
+                )?;
+            }
+        }
+        // a wrong length is reported by the pipeline (ParticleDataLength)
+        state.resources.insert_particle_data(t);
+        // the pipes present now, and eta
+        self.pipes.gather(
+            &state.contacts,
+            &state.bonds,
+            &state.cracks,
+            &state.particles.position,
+            p.cracks_insulate,
+        );
+        self.eta_k_per_w_m = match p.resistance {
+            PipeResistance::Uniform { eta_k_per_w_m } => {
+                positive("eta_k_per_w_m", eta_k_per_w_m, "K/(W m)")?;
+                eta_k_per_w_m
+            }
+            PipeResistance::FromConductivity {
+                conductivity_w_m_k,
+                area,
+            } => {
+                positive("conductivity_w_m_k", conductivity_w_m_k, "W/(m K)")?;
+                let area_m2 = match area {
+                    SpecimenArea::GivenM2(a) => {
+                        positive("area (GivenM2)", a, "m^2")?;
+                        a
+                    }
+                    SpecimenArea::BoundingBox => bounding_box_area_m2(state),
+                };
+                if self.pipes.is_empty() || !(area_m2 > 0.0) {
+                    return Err(Self::bad(format!(
+                        "no thermal pipe (no touching or bonded pair) among {n} particles: \
+                         eta cannot be set from a conductivity; give PipeResistance::Uniform"
+                    )));
+                }
+                uniform_eta_k_per_w_m(conductivity_w_m_k, area_m2, self.pipes.total_length_m())
+            }
+        };
+        // the boundaries
+        self.sets.clear();
+        self.held = vec![false; n];
+        for (b, bc) in p.boundaries.iter().enumerate() {
+            let set = bc
+                .particles
+                .resolve(state)
+                .map_err(|m| Self::bad(format!("boundary {b}: {m}")))?;
+            if set.is_empty() {
+                return Err(Self::bad(format!(
+                    "boundary {b}: its set holds no particle"
+                )));
+            }
+            match bc.kind {
+                BoundaryKind::HeldKelvin(k) => {
+                    positive(&format!("boundary {b}: held temperature"), k, "K")?;
+                    for &i in &set {
+                        self.held[i as usize] = true;
+                    }
+                }
+                BoundaryKind::PowerWPerM(q) => {
+                    if !q.is_finite() {
+                        return Err(Self::bad(format!(
+                            "boundary {b}: power = {q} W/m, valid range finite"
+                        )));
+                    }
+                }
+            }
+            self.sets.push(set);
+        }
+        self.boundary_heat_j = vec![0.0; p.boundaries.len()];
+        self.net_w = vec![0.0; n];
+        state.ledger.register(HELD);
+        state.ledger.register(SUPPLIED);
+        Ok(())
+    }
+
+    fn stable_dt(&self, state: &State) -> Option<DtBound> {
+        let p = &state.particles;
+        let t = state.resources.get::<ThermalState>()?;
+        let n = p.len();
+        let mut g_sum = vec![0.0f64; n];
+        for k in 0..self.pipes.len() {
+            let g = pipe_conductance_w_k(self.eta_k_per_w_m, self.pipes.length_m[k]);
+            g_sum[self.pipes.i[k] as usize] += g;
+            g_sum[self.pipes.j[k] as usize] += g;
+        }
+        let mut best: Option<(f64, usize)> = None;
+        for i in 0..n {
+            if self.held.get(i).copied().unwrap_or(false) {
+                continue;
+            }
+            let dt = reservoir_step_bound_s(p.mass[i] * t.specific_heat_j_kg_k[i], g_sum[i]);
+            if dt.is_finite() && best.is_none_or(|(b, _)| dt < b) {
+                best = Some((dt, i));
+            }
+        }
+        best.map(|(dt_s, i)| DtBound {
+            dt_s,
+            reason: format!("thermal-conduction: m c / sum G at particle {i}"),
+        })
+    }
+
+    fn run(&mut self, state: &mut State) -> Result<(), StageError> {
+        let dt = state.clock.dt_s;
+        let cracks_insulate = self.params.cracks_insulate;
+        self.pipes.gather(
+            &state.contacts,
+            &state.bonds,
+            &state.cracks,
+            &state.particles.position,
+            cracks_insulate,
+        );
+        let p = &state.particles;
+        let t = state
+            .resources
+            .get_mut::<ThermalState>()
+            .expect("inserted in setup");
+        let eta = self.eta_k_per_w_m;
+        let net = &mut self.net_w;
+        net.fill(0.0);
+        // pipe powers (Eq. 2.29), out of i into j; each pipe's one value is taken from one end
+        // and given to the other, so the exchange is antisymmetric to the bit
+        let pipes = &self.pipes;
+        for k in 0..pipes.len() {
+            let (i, j) = (pipes.i[k] as usize, pipes.j[k] as usize);
+            let q = (t.kelvin[i] - t.kelvin[j]) / (eta * pipes.length_m[k]);
+            net[i] -= q;
+            net[j] += q;
+        }
+        // given fluxes: the source Q_v of Eq. 2.28
+        let mut supplied_j = 0.0;
+        for (b, bc) in self.params.boundaries.iter().enumerate() {
+            if let BoundaryKind::PowerWPerM(q) = bc.kind {
+                let set = &self.sets[b];
+                let each = q / set.len() as f64;
+                for &i in set {
+                    net[i as usize] += each;
+                }
+                let heat = each * dt * set.len() as f64;
+                self.boundary_heat_j[b] += heat;
+                supplied_j += heat;
+            }
+        }
+        // forward Euler (Eq. 2.31)
+        for i in 0..net.len() {
+            t.kelvin[i] += dt * net[i] / (p.mass[i] * t.specific_heat_j_kg_k[i]);
+        }
+        // held temperatures: the heat the reset takes is booked
+        let mut held_j = 0.0;
+        for (b, bc) in self.params.boundaries.iter().enumerate() {
+            if let BoundaryKind::HeldKelvin(kelvin) = bc.kind {
+                let mut heat = 0.0;
+                for &i in &self.sets[b] {
+                    let i = i as usize;
+                    heat += p.mass[i] * t.specific_heat_j_kg_k[i] * (kelvin - t.kelvin[i]);
+                    t.kelvin[i] = kelvin;
+                }
+                self.boundary_heat_j[b] += heat;
+                held_j += heat;
+            }
+        }
+        if let Some(i) = t.kelvin.iter().position(|x| !(x.is_finite() && *x > 0.0)) {
+            return Err(StageError::Unstable {
+                stage: "thermal-conduction".into(),
+                step: state.clock.step,
+                time_s: state.clock.time_s,
+                location: format!("particle {i}"),
+                what: format!("temperature {} K", t.kelvin[i]),
+                advice: format!(
+                    "the step {dt:e} s exceeds the conduction bound m c / sum G: use \
+                     TimeStepControl::Auto or a smaller fixed step"
+                ),
+            });
+        }
+        state.ledger.add(HELD, held_j);
+        state.ledger.add(SUPPLIED, supplied_j);
+        Ok(())
+    }
+}
+
+/// Area of the disks' bounding box, m^2.
+fn bounding_box_area_m2(state: &State) -> f64 {
+    let p = &state.particles;
+    let (mut lo, mut hi) = (
+        hfdem_core::DVec2::splat(f64::INFINITY),
+        hfdem_core::DVec2::splat(f64::NEG_INFINITY),
+    );
+    for i in 0..p.len() {
+        let r = hfdem_core::DVec2::splat(p.radius[i]);
+        lo = lo.min(p.position[i] - r);
+        hi = hi.max(p.position[i] + r);
+    }
+    let d = hi - lo;
+    d.x * d.y
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use crate::boundary::ParticleSet;
+    use hfdem_core::{
+        BondSpec, DVec2, Material, ParticleShape, ParticleSpec, Pipeline, StageList,
+        TimeStepControl,
+    };
+
+    /// A hexagonal (triangular) lattice of `nx` by `ny` disks of radius `r`, touching
+    /// neighbours bonded; rows along x, every other one shifted by `r`.
+    pub(crate) fn hex_block(nx: usize, ny: usize, r: f64) -> State {
+        let mut state = State::new(vec![Material::default()]);
+        let l = 2.0 * r;
+        let h = 3f64.sqrt() / 2.0 * l;
+        for row in 0..ny {
+            for c in 0..nx {
+                let x = (c as f64 + 0.5 * (row % 2) as f64) * l;
+                let spec = ParticleSpec {
+                    position: DVec2::new(x, row as f64 * h),
+                    velocity: DVec2::ZERO,
+                    spin: 0.0,
+                    radius_m: r,
+                    material: 0,
+                    shape: ParticleShape::Disk,
+                    fixed: false,
+                };
+                state.particles.push(spec, 2650.0);
+            }
+        }
+        let n = state.particles.len();
+        for i in 0..n {
+            for j in i + 1..n {
+                let d = state.particles.position[i].distance(state.particles.position[j]);
+                if (d - l).abs() < 1e-9 * l {
+                    state.bonds.push(BondSpec {
+                        i: i as u32,
+                        j: j as u32,
+                        radius_m: r,
+                        normal_stiffness_pa_m: 1e12,
+                        shear_stiffness_pa_m: 1e12,
+                        tensile_strength_pa: 1e7,
+                        shear_strength_pa: 1e7,
+                        moment_contribution: 1.0,
+                    });
+                }
+            }
+        }
+        state
+    }
+
+    fn row(nx: usize, r: usize) -> ParticleSet {
+        ParticleSet::List(((r * nx) as u32..((r + 1) * nx) as u32).collect())
+    }
+
+    #[test]
+    fn eta_from_k_on_the_hexagonal_lattice_has_its_closed_form() {
+        // Infinite hexagonal lattice, spacing L: per node 3 pipes and the cell area
+        // sqrt(3)/2 L^2, so Eq. 2.39 gives eta = 3 L / (2 (sqrt(3)/2) L^2 k) = sqrt(3) / (k L).
+        // Independently: a gradient g normal to the rows (spacing h = sqrt(3)/2 L) drives
+        // 2 pipes per length L between two rows, each G g h, so q = (2 / L) G g h = sqrt(3) G g
+        // and k_eff = sqrt(3) G = sqrt(3) / (eta L): the same k.
+        let (k, l) = (3.0, 2e-3);
+        let eta = uniform_eta_k_per_w_m(k, 3f64.sqrt() / 2.0 * l * l, 3.0 * l);
+        assert!((eta * k * l / 3f64.sqrt() - 1.0).abs() < 1e-14, "{eta}");
+    }
+
+    #[test]
+    fn a_hexagonal_block_conducts_the_closed_form_flux() {
+        // Held bottom and top rows; the linear field is the exact steady state even at the
+        // free sides (every node's up and down neighbours are symmetric), and the power
+        // between two rows is (2 nx - 1) G dT_row, i.e. k_eff = sqrt(3) / (eta L) over the
+        // width (nx - 1/2) L.
+        let (nx, ny, r, k) = (6, 7, 1e-3, 3.0);
+        let l = 2.0 * r;
+        let eta = 3f64.sqrt() / (k * l);
+        let mut state = hex_block(nx, ny, r);
+        let params = ConductionParams {
+            resistance: PipeResistance::Uniform { eta_k_per_w_m: eta },
+            initial_kelvin: 350.0,
+            boundaries: vec![
+                ThermalBoundary::held(row(nx, 0), 300.0),
+                ThermalBoundary::held(row(nx, ny - 1), 400.0),
+            ],
+            ..Default::default()
+        };
+        let mut stages = StageList::new();
+        let key = stages.add(Conduction::new(params));
+        let control = TimeStepControl::Auto {
+            safety_factor: 0.9,
+            every_steps: 1000,
+        };
+        let mut pipe = Pipeline::build(stages, control, &mut state).unwrap();
+        assert!(state.clock.dt_bound.contains("thermal-conduction"));
+        pipe.run_steps(&mut state, 6000).unwrap();
+        let before = pipe.get(key).boundary_heat_j()[1];
+        let t0 = state.clock.time_s;
+        pipe.run_steps(&mut state, 100).unwrap();
+        let power = (pipe.get(key).boundary_heat_j()[1] - before) / (state.clock.time_s - t0);
+        let h = 3f64.sqrt() / 2.0 * l;
+        let g = 100.0 / ((ny - 1) as f64 * h);
+        let k_eff = power / ((nx as f64 - 0.5) * l * g);
+        assert!((k_eff / k - 1.0).abs() < 1e-9, "k_eff = {k_eff} W/(m K)");
+        // and the interior is linear in y
+        let t = &state.resources.get::<ThermalState>().unwrap().kelvin;
+        for rr in 0..ny {
+            let exact = 300.0 + 100.0 * rr as f64 / (ny - 1) as f64;
+            for c in 0..nx {
+                assert!((t[rr * nx + c] - exact).abs() < 1e-8, "row {rr}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_step_bound_is_reported_and_is_m_c_over_sum_g() {
+        let (nx, ny, r) = (5, 5, 1e-3);
+        let mut state = hex_block(nx, ny, r);
+        let eta = 100.0;
+        let c = 1050.0;
+        let mut stages = StageList::new();
+        stages.add(Conduction::new(ConductionParams {
+            resistance: PipeResistance::Uniform { eta_k_per_w_m: eta },
+            specific_heat_j_kg_k: c,
+            ..Default::default()
+        }));
+        let control = TimeStepControl::Auto {
+            safety_factor: 1.0,
+            every_steps: 10,
+        };
+        let pipe = Pipeline::build(stages, control, &mut state).unwrap();
+        // an interior node has 6 pipes of length 2r
+        let m = state.particles.mass[0];
+        let expected = m * c / (6.0 / (eta * 2.0 * r));
+        assert!((state.clock.dt_s / expected - 1.0).abs() < 1e-12);
+        assert!(
+            state
+                .clock
+                .dt_bound
+                .starts_with("thermal-conduction: m c / sum G at particle"),
+            "{}",
+            state.clock.dt_bound
+        );
+        assert_eq!(pipe.min_bound(&state).unwrap().dt_s, state.clock.dt_s);
+        // a fixed step above it is refused when the pipeline is built
+        let mut stages = StageList::new();
+        stages.add(Conduction::new(ConductionParams {
+            resistance: PipeResistance::Uniform { eta_k_per_w_m: eta },
+            ..Default::default()
+        }));
+        let e = Pipeline::build(stages, TimeStepControl::Fixed(2.0 * expected), &mut state);
+        assert!(e.is_err());
+    }
+
+    #[test]
+    fn a_given_flux_heats_an_insulated_block_at_its_rate() {
+        let (nx, ny, r) = (4, 4, 1e-3);
+        let mut state = hex_block(nx, ny, r);
+        let mut stages = StageList::new();
+        let key = stages.add(Conduction::new(ConductionParams {
+            boundaries: vec![ThermalBoundary::flux(row(nx, 0), 2.5)],
+            ..Default::default()
+        }));
+        let control = TimeStepControl::Auto {
+            safety_factor: 0.5,
+            every_steps: 100,
+        };
+        let mut pipe = Pipeline::build(stages, control, &mut state).unwrap();
+        pipe.run_steps(&mut state, 500).unwrap();
+        let t = state.resources.get::<ThermalState>().unwrap();
+        let gained = t.heat_content_j(&state.particles)
+            - ThermalState::uniform(nx * ny, 293.15, 1050.0).heat_content_j(&state.particles);
+        let supplied = 2.5 * state.clock.time_s;
+        assert!(
+            (gained / supplied - 1.0).abs() < 1e-9,
+            "{gained} vs {supplied}"
+        );
+        assert!((state.ledger.value(crate::SUPPLIED) / supplied - 1.0).abs() < 1e-12);
+        assert!((pipe.get(key).boundary_heat_j()[0] / supplied - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn bad_parameters_are_refused_with_their_range() {
+        let cases = [
+            (
+                PipeResistance::FromConductivity {
+                    conductivity_w_m_k: -1.0,
+                    area: SpecimenArea::BoundingBox,
+                },
+                293.0,
+                "conductivity_w_m_k = -1, valid range > 0 W/(m K)",
+            ),
+            (
+                PipeResistance::Uniform { eta_k_per_w_m: 1.0 },
+                -5.0,
+                "initial_kelvin = -5, valid range > 0 K",
+            ),
+        ];
+        for (resistance, kelvin, message) in cases {
+            let mut state = hex_block(3, 3, 1e-3);
+            let mut stages = StageList::new();
+            stages.add(Conduction::new(ConductionParams {
+                resistance,
+                initial_kelvin: kelvin,
+                ..Default::default()
+            }));
+            let e = Pipeline::build(stages, TimeStepControl::Fixed(1e-6), &mut state)
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(message), "{e}");
+        }
+    }
+}

@@ -1,0 +1,136 @@
+//! Property test: the pipes only move heat. In an insulated random network (random sizes,
+//! temperatures, specific heats and bonds, some bonds breaking mid-run) the heat held by the
+//! reservoirs, `sum m c T`, stays what it was to round-off; with held and given-flux boundaries
+//! it changes by exactly what the ledger booked.
+
+use hfdem_core::{
+    BondSpec, DVec2, Material, ParticleShape, ParticleSpec, Pipeline, StageList, State,
+    TimeStepControl,
+};
+use hfdem_thermal::{
+    Conduction, ConductionParams, ParticleSet, PipeResistance, ThermalBoundary, ThermalState, HELD,
+    SUPPLIED,
+};
+use proptest::prelude::*;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// `n` disks at random places, bonds between random pairs, random temperatures and heats.
+fn random_network(n: usize, seed: u64) -> State {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut state = State::new(vec![Material::default()]);
+    for _ in 0..n {
+        let spec = ParticleSpec {
+            position: DVec2::new(rng.random_range(0.0..0.02), rng.random_range(0.0..0.02)),
+            velocity: DVec2::ZERO,
+            spin: 0.0,
+            radius_m: rng.random_range(0.5e-3..1.5e-3),
+            material: 0,
+            shape: ParticleShape::Disk,
+            fixed: false,
+        };
+        state.particles.push(spec, 2650.0);
+    }
+    let mut pairs = std::collections::BTreeSet::new();
+    for _ in 0..3 * n {
+        let (a, b) = (rng.random_range(0..n as u32), rng.random_range(0..n as u32));
+        if a != b {
+            pairs.insert((a.min(b), a.max(b)));
+        }
+    }
+    for (i, j) in pairs {
+        state.bonds.push(BondSpec {
+            i,
+            j,
+            radius_m: 1e-3,
+            normal_stiffness_pa_m: 1e12,
+            shear_stiffness_pa_m: 1e12,
+            tensile_strength_pa: 1e7,
+            shear_strength_pa: 1e7,
+            moment_contribution: 1.0,
+        });
+    }
+    let kelvin = (0..n).map(|_| rng.random_range(200.0..800.0)).collect();
+    let specific_heat_j_kg_k = (0..n).map(|_| rng.random_range(500.0..1500.0)).collect();
+    state.resources.insert_particle_data(ThermalState {
+        kelvin,
+        specific_heat_j_kg_k,
+    });
+    state
+}
+
+fn run(
+    mut state: State,
+    boundaries: Vec<ThermalBoundary>,
+    breaks: &[usize],
+    seed: u64,
+) -> (f64, f64, f64) {
+    let before = state
+        .resources
+        .get::<ThermalState>()
+        .unwrap()
+        .heat_content_j(&state.particles);
+    let mut stages = StageList::new();
+    stages.add(Conduction::new(ConductionParams {
+        resistance: PipeResistance::FromConductivity {
+            conductivity_w_m_k: 3.0,
+            area: hfdem_thermal::SpecimenArea::BoundingBox,
+        },
+        boundaries,
+        ..Default::default()
+    }));
+    let control = TimeStepControl::Auto {
+        safety_factor: 0.9,
+        every_steps: 50,
+    };
+    let mut pipe = Pipeline::build(stages, control, &mut state).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0xdead);
+    for &k in breaks {
+        pipe.run_steps(&mut state, 100).unwrap();
+        // a bond breaks: its pipe goes (the particles do not touch: no contact list)
+        let nb = state.bonds.len();
+        state.bonds.intact[(k + rng.random_range(0..nb)) % nb] = false;
+    }
+    pipe.run_steps(&mut state, 100).unwrap();
+    let after = state
+        .resources
+        .get::<ThermalState>()
+        .unwrap()
+        .heat_content_j(&state.particles);
+    (
+        before,
+        after,
+        state.ledger.value(HELD) + state.ledger.value(SUPPLIED),
+    )
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+
+    #[test]
+    fn an_insulated_network_conserves_heat(
+        n in 4usize..80,
+        seed in 0u64..1_000_000,
+        breaks in proptest::collection::vec(0usize..1000, 0..4),
+    ) {
+        let (before, after, booked) = run(random_network(n, seed), Vec::new(), &breaks, seed);
+        prop_assert_eq!(booked, 0.0);
+        let rel = (after - before).abs() / before;
+        prop_assert!(rel <= 1e-12, "relative heat error {:e}", rel);
+    }
+
+    #[test]
+    fn boundaries_change_the_heat_by_what_the_ledger_booked(
+        n in 6usize..80,
+        seed in 0u64..1_000_000,
+        power in -2.0f64..2.0,
+    ) {
+        let boundaries = vec![
+            ThermalBoundary::held(ParticleSet::List(vec![0, 1]), 900.0),
+            ThermalBoundary::flux(ParticleSet::List(vec![2, 3, 4]), power),
+        ];
+        let (before, after, booked) = run(random_network(n, seed), boundaries, &[], seed);
+        let rel = ((after - before) - booked).abs() / before;
+        prop_assert!(rel <= 1e-12, "relative heat error {:e}", rel);
+    }
+}
