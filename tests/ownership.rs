@@ -27,6 +27,9 @@ fn every_stage() -> Vec<Box<dyn Stage>> {
         Box::new(Lubrication::new(LubricationParams::default())),
         Box::new(PoreNetwork::new(HydroParams::new(FluidParams::default()))),
         Box::new(QuiescentDrag::new(QuiescentDragParams::default())),
+        Box::new(hfdem::thermal::Conduction::new(
+            hfdem::thermal::ConductionParams::default(),
+        )),
         Box::new(Leapfrog::default()),
         Box::new(LoadFrame::new(FrameWalls::default(), DVec2::ONE)),
         Box::new(CrackMonitor::new()),
