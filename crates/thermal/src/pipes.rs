@@ -58,8 +58,8 @@ pub fn reservoir_step_bound_s(heat_capacity_j_k: f64, conductance_sum_w_k: f64) 
 /// hexagonal lattice of the unit tests). In an infinite random network the true field relaxes
 /// away from the affine one and, by Thomson's principle, conducts less; in a small specimen
 /// the sample's own scatter dominates: `tests/effective_conductivity.rs` measures
-/// `k_eff / k` = 0.975 on its 20 x 20 mm specimen (seed 1), and seeds 2-5 gave 1.064, 0.984,
-/// 1.011, 1.048.
+/// `k_eff / k` = 0.985, 1.005, 0.979 on three 40 x 40 mm specimens (about 360 disks); at
+/// 20 x 20 mm (about 90 disks) five seeds gave 0.975 to 1.064.
 pub fn uniform_eta_k_per_w_m(conductivity_w_m_k: f64, area_m2: f64, sum_length_m: f64) -> f64 {
     sum_length_m / (2.0 * area_m2 * conductivity_w_m_k)
 }

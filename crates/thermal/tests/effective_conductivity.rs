@@ -1,5 +1,5 @@
 //! The effective conductivity of a small random bonded specimen against the target `k` that
-//! set its pipes' resistance (thesis Eq. 2.39): genesis of a 20 x 20 mm box (R_min 0.8 mm,
+//! set its pipes' resistance (thesis Eq. 2.39): genesis of a 40 x 40 mm box (R_min 0.8 mm,
 //! servo walls), bonds on every touching pair, the left band held hot and the right band cold,
 //! the steady power through the specimen, and `k_eff = P / (H g)` with `g` the mean gradient
 //! fitted over the free particles.
@@ -20,10 +20,10 @@ struct Measured {
     pipes: usize,
 }
 
-fn measure(seed: u64) -> Measured {
+fn measure(seed: u64, side_m: f64) -> Measured {
     let genesis = GenesisParams {
-        width_m: 0.02,
-        height_m: 0.02,
+        width_m: side_m,
+        height_m: side_m,
         radii: RadiusDistribution {
             min_radius_m: 0.8e-3,
             ..Default::default()
@@ -121,19 +121,25 @@ fn measure(seed: u64) -> Measured {
     }
 }
 
-/// Seed 1 (89 particles, 151 pipes): k_eff = 2.924 W/(m K), -2.5 %. The same specimen size
-/// with seeds 2-5 gave 3.191, 2.953, 3.032, 3.144 (+6.4, -1.6, +1.1, +4.8 %): at 90 particles
-/// the scatter between packings is about +-5 %, so one seed is what the test checks.
+/// Three packings of a 40 x 40 mm box (about 360 disks each): k_eff = 2.955, 3.015 and
+/// 2.936 W/(m K) for seeds 1-3 (-1.5, +0.5, -2.1 %), each within the 5 %. (At 20 x 20 mm,
+/// about 90 disks, seeds 1-5 scattered by -2.5 to +6.4 %: too small a specimen to check 5 %.)
 #[test]
 fn the_effective_conductivity_of_a_random_bonded_specimen_is_the_target() {
-    let m = measure(1);
-    let rel = m.k_eff / TARGET_K - 1.0;
-    eprintln!(
-        "k_eff = {:.4} W/(m K) against {TARGET_K} ({:+.2} %), {} particles, {} pipes",
-        m.k_eff,
-        100.0 * rel,
-        m.particles,
-        m.pipes
-    );
-    assert!(rel.abs() <= 0.05, "k_eff = {} W/(m K)", m.k_eff);
+    for seed in 1..=3 {
+        let m = measure(seed, 0.04);
+        let rel = m.k_eff / TARGET_K - 1.0;
+        eprintln!(
+            "seed {seed}: k_eff = {:.4} W/(m K) against {TARGET_K} ({:+.2} %), {} particles, {} pipes",
+            m.k_eff,
+            100.0 * rel,
+            m.particles,
+            m.pipes
+        );
+        assert!(
+            rel.abs() <= 0.05,
+            "seed {seed}: k_eff = {} W/(m K)",
+            m.k_eff
+        );
+    }
 }
