@@ -311,12 +311,6 @@ pub fn run(args: BenchArgs) -> Result<()> {
     if args.recording {
         return recording_overhead(&args);
     }
-    ensure!(
-        args.hydrofrac || args.sets.is_empty(),
-        "--set {}: only the --hydrofrac benchmark runs a scenario; the other workloads take \
-         --sizes, --bonded-sizes, --steps and --threads",
-        args.sets[0]
-    );
     if args.hydrofrac {
         return crate::bench_hydro::run(
             &args.threads,

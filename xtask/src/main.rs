@@ -166,6 +166,14 @@ fn main() -> ExitCode {
             let dir = scenario_dir(args_scenarios(&args));
             calibrate::run(args, dir)
         }
+        // bad input exits 2, as for `run`
+        Cmd::Bench(args) if !args.hydrofrac && !args.sets.is_empty() => {
+            eprintln!(
+                "error: --set {}: only the --hydrofrac benchmark runs a scenario; the other workloads take --sizes, --bonded-sizes, --steps and --threads",
+                args.sets[0]
+            );
+            ExitCode::from(2)
+        }
         Cmd::Bench(args) => match bench::run(args) {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => {

@@ -430,3 +430,13 @@ fn a_sweep_of_failed_points_writes_its_table_and_exits_1() {
     );
     assert!(dir.join("breakdown-vs-viscosity.csv").exists());
 }
+
+#[test]
+fn bench_refuses_a_set_without_hydrofrac() {
+    let (code, _, err) = xtask(&["bench", "--set", "setup.x=1"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("--set setup.x=1") && err.contains("--hydrofrac"),
+        "{err}"
+    );
+}
