@@ -14,10 +14,16 @@
 //!   none across any broken pair ([`ConductionParams::cracks_insulate`]). Pipe law
 //!   `Q_p = dT / (eta L_p)` (Eq. 2.29), [`pipes::pipe_power_w`].
 //! - **Reservoir update** `m c_v dT/dt = -sum_p Q_p + Q_v` (Eq. 2.28), advanced by forward
-//!   Euler (Eqs. 2.30-2.31) at the pipeline's step, with the stable bound
+//!   Euler (Eqs. 2.30-2.31, [`Scheme::ForwardEuler`]) with the stable bound
 //!   `dt <= min_i m_i c_i / sum_p G_p`, `G = 1 / (eta L)` ([`pipes::reservoir_step_bound_s`]),
 //!   which the stage reports to the pipeline (`Stage::stable_dt`; the pipeline's `dt_bound`
-//!   then names `thermal-conduction` when it sets the step).
+//!   then names `thermal-conduction` when it sets the step), or by backward Euler
+//!   ([`Scheme::BackwardEuler`]), `(m c / dt) T' + sum_p G_p (T_i' - T_j') = (m c / dt) T + Q_v`,
+//!   a symmetric positive definite system (held temperatures as Dirichlet rows) solved by
+//!   sparse Cholesky (faer), unconditionally stable, first order in the step, reporting no bound.
+//! - **Sub-cycling** ([`ConductionParams::every_steps`] = n): the reservoirs are updated every
+//!   n pipeline steps over the n steps' summed duration; the explicit bound is reported divided
+//!   by n, so that the thermal step n dt stays stable.
 //! - **Pipe resistance from a conductivity**: the user gives `k`, W/(m K); one `eta` for the
 //!   whole specimen from Eq. 2.39, `k = (1 / (2 V)) sum_p L_p / eta_p`, that is
 //!   `eta = sum_p L_p / (2 V k)` over the pipes present when the pipeline is built
@@ -34,14 +40,41 @@
 //! [`ThermalState`], and books into two heat accounts of the ledger: [`HELD`] (heat the held
 //! temperatures put in) and [`SUPPLIED`] (heat the given fluxes put in). In every system
 //! `sum_i m_i c_i (T_i - T_i,0) = HELD + SUPPLIED` to round-off: the pipes only move heat
-//! (each pipe's power is taken from one end and given to the other).
+//! (each pipe's power is taken from one end and given to the other; with backward Euler, to the
+//! solve's round-off).
+//!
+//! ## Stepping modes: which one when
+//!
+//! Heat crosses a 1 mm grain in about `R^2 / kappa ~ 1 s` (granite `kappa = k / (rho c) ~
+//! 1.1e-6 m^2/s`; the explicit bound `m c / sum G` of an interior disk of radius 1 mm in a
+//! hexagonal lattice at k = 3 W/(m K) is 0.84 s), while the mechanical step of the bonded rock is about 1e-7 s: some 1e6 to 1e7
+//! mechanical steps per thermal time scale, and the 1 x 1 m block of ch. 4.2 needs ~1e6 s to
+//! reach its steady state.
+//!
+//! - **Thermal only, mechanics frozen** (a pipeline of this stage alone: conduction in a
+//!   specimen whose motion does not matter, steady states, the long transients of ch. 4.2):
+//!   forward Euler at its own bound (`TimeStepControl::Auto`), or backward Euler at a step the
+//!   user gives (`TimeStepControl::Fixed(dt)`), as long as the time accuracy needs (backward
+//!   Euler is first order: its error at a step of 4 explicit bounds is 1.1 K of a 100 K
+//!   transient on the test chain, `tests/stepping.rs`), with no stability limit; its cost per
+//!   step is one sparse Cholesky factorisation (the symbolic analysis kept while the pipes do
+//!   not change).
+//! - **Coupled, sub-cycled** (`every_steps` = n with the mechanical stages): heat moves at its
+//!   physical rate while the mechanics run at their own step; n up to the ratio of the two
+//!   bounds (some 1e6) keeps forward Euler stable, and the thermal update costs 1/n of its
+//!   every-step cost. The temperatures then lag by up to n dt, and sub-cycled and every-step
+//!   runs differ by O((n - 1) dt) (`tests/stepping.rs`).
+//! - **Coupled, every step** (`every_steps` = 1): the thermal update at the mechanical step, for
+//!   fast events (fracturing) where a crack's opening must cut its pipe at once; the thermal
+//!   bound is then far above the mechanical one and never sets the step.
+//!
+//! Backward Euler with the mechanical stages is allowed (no bound; the pipe pattern changes as
+//! contacts come and go, and each change redoes the symbolic analysis), but sub-cycled forward
+//! Euler is the cheaper choice there.
 //!
 //! ## Not done yet (issue 19, section 1 onwards)
 //!
 //! - thermal expansion of the radii and the bond force change (Eqs. 2.40-2.41);
-//! - backward Euler, thermal-only stepping with mechanics frozen as a mode of its own (a
-//!   pipeline of this stage alone does it explicitly today), sub-cycling (running every n
-//!   mechanical steps) and the coupled mode for fast events;
 //! - the convective-conductive model of fluid in fractures (ch. 2.6), the cases, the benchmark
 //!   row and temperatures in recordings.
 //!
@@ -51,13 +84,14 @@
 
 pub mod boundary;
 pub mod data;
+mod implicit;
 pub mod pipes;
 pub mod stage;
 
 pub use boundary::{BoundaryKind, ParticleSet, ThermalBoundary};
 pub use data::ThermalState;
 pub use pipes::PipeList;
-pub use stage::{Conduction, ConductionParams, PipeResistance, SpecimenArea};
+pub use stage::{Conduction, ConductionParams, PipeResistance, Scheme, SpecimenArea};
 
 use hfdem_core::EnergyAccount;
 

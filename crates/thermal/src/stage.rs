@@ -5,6 +5,7 @@ use hfdem_core::{Access, DataId, DtBound, Field, Phase, Stage, StageError, State
 
 use crate::boundary::{BoundaryKind, ThermalBoundary};
 use crate::data::ThermalState;
+use crate::implicit::{Cholesky, SolveError, SpdSystem};
 use crate::pipes::{pipe_conductance_w_k, reservoir_step_bound_s, uniform_eta_k_per_w_m, PipeList};
 use crate::{HELD, SUPPLIED};
 
@@ -37,6 +38,24 @@ pub enum PipeResistance {
     },
 }
 
+/// How the reservoirs are advanced over a thermal step (see the crate doc for when each
+/// applies).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Scheme {
+    /// Forward Euler (thesis Eq. 2.31, PFC2D): explicit, stable while the thermal step is at
+    /// most `min_i m_i c_i / sum_p G_p`; the stage reports that bound (divided by
+    /// [`ConductionParams::every_steps`]) to the pipeline.
+    #[default]
+    ForwardEuler,
+    /// Backward Euler: `(m c / dt) T' + sum_p G_p (T_i' - T_j') = (m c / dt) T + Q_v`, solved by
+    /// sparse Cholesky (faer, the symbolic analysis kept while the pipes
+    /// between free particles are unchanged), unconditionally stable and free of overshoot (an
+    /// M-matrix: no new extremum) at any step, first order in the step. The stage reports no
+    /// step bound: give the step (`TimeStepControl::Fixed`) in a thermal-only pipeline (mechanics
+    /// frozen), or let the mechanical stages set it.
+    BackwardEuler,
+}
+
 /// Parameters of [`Conduction`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct ConductionParams {
@@ -54,6 +73,14 @@ pub struct ConductionParams {
     /// particles touch. `false` (PFC2D): a closed crack conducts through its contact; an open
     /// crack (neither bond nor contact) never conducts.
     pub cracks_insulate: bool,
+    /// Reservoir update.
+    pub scheme: Scheme,
+    /// Sub-cycling: the reservoirs are updated every `every_steps` pipeline steps (>= 1), over
+    /// the sum of those steps (`n dt` at a fixed step), from the positions, contacts and bonds
+    /// of the step that updates; on the other steps the stage does nothing. With forward Euler
+    /// the reported bound is `min_i m_i c_i / sum_p G_p / every_steps`, so that the thermal
+    /// step `every_steps * dt` stays within the stable bound.
+    pub every_steps: u32,
 }
 
 impl Default for ConductionParams {
@@ -67,6 +94,8 @@ impl Default for ConductionParams {
             specific_heat_j_kg_k: 1050.0,
             boundaries: Vec::new(),
             cracks_insulate: false,
+            scheme: Scheme::ForwardEuler,
+            every_steps: 1,
         }
     }
 }
@@ -74,12 +103,16 @@ impl Default for ConductionParams {
 /// Heat conduction between the particles' heat reservoirs through thermal pipes (PFC2D
 /// thermal option; thesis ch. 2.5, Eqs. 2.28-2.31), explicit.
 ///
-/// Each step: the pipes are gathered (every touching contact and intact bond,
-/// [`PipeList::gather`]), each carries `Q_p = (T_i - T_j) / (eta L_p)` (Eq. 2.29), each
-/// reservoir is advanced by forward Euler, `T_i <- T_i + dt (-sum_p Q_p + Q_v,i) / (m_i c_i)`
-/// (Eqs. 2.28, 2.30, 2.31), the given fluxes entering as `Q_v`, and the held particles are reset
-/// to their temperatures. The step bound is `min_i m_i c_i / sum_p G_p` over the particles that
-/// are not held ([`reservoir_step_bound_s`]), reported to the pipeline in `stable_dt`.
+/// Each update (every step, or every [`ConductionParams::every_steps`] steps over their summed
+/// duration `dt`): the pipes are gathered (every touching contact and intact bond,
+/// [`PipeList::gather`]), each carries `Q_p = (T_i - T_j) / (eta L_p)` (Eq. 2.29), and each
+/// reservoir is advanced ([`Scheme`]) by forward Euler,
+/// `T_i <- T_i + dt (-sum_p Q_p + Q_v,i) / (m_i c_i)` (Eqs. 2.28, 2.30, 2.31), the given fluxes
+/// entering as `Q_v`, the held particles reset to their temperatures afterwards; or by backward
+/// Euler, the same balance at the new temperatures, held particles as Dirichlet rows. With
+/// forward Euler the step bound is `min_i m_i c_i / sum_p G_p` over the particles that are not
+/// held ([`reservoir_step_bound_s`]), divided by `every_steps`, reported to the pipeline in
+/// `stable_dt`; backward Euler reports none.
 ///
 /// Phase Force: list it after `LinearContact` and `ParallelBonds` (it reads their contact and
 /// bond lists of this step). Reads the positions, contacts, bonds (and the crack log when
@@ -97,6 +130,17 @@ pub struct Conduction {
     held: Vec<bool>,
     /// Heat each boundary put into the particles so far, J.
     boundary_heat_j: Vec<f64>,
+    /// The boundary holding each particle (the last held set it is in), `u32::MAX` if free.
+    held_by: Vec<u32>,
+    /// Pipeline steps since the last update, and their summed duration, s.
+    pending_steps: u32,
+    pending_s: f64,
+    /// Updates done.
+    updates: u64,
+    /// Backward Euler: the system, its solution and the solver.
+    system: SpdSystem,
+    solution: Vec<f64>,
+    cholesky: Cholesky,
 }
 
 impl Conduction {
@@ -110,7 +154,25 @@ impl Conduction {
             sets: Vec::new(),
             held: Vec::new(),
             boundary_heat_j: Vec::new(),
+            held_by: Vec::new(),
+            pending_steps: 0,
+            pending_s: 0.0,
+            updates: 0,
+            system: SpdSystem::default(),
+            solution: Vec::new(),
+            cholesky: Cholesky::default(),
         }
+    }
+
+    /// Reservoir updates done so far (one every `every_steps` pipeline steps).
+    pub fn updates(&self) -> u64 {
+        self.updates
+    }
+
+    /// Symbolic analyses of the backward-Euler system done so far (one at the first update,
+    /// then one each time the pattern of pipes between free particles changes).
+    pub fn symbolic_analyses(&self) -> u64 {
+        self.cholesky.analyses
     }
 
     /// The parameters.
@@ -123,7 +185,7 @@ impl Conduction {
         self.eta_k_per_w_m
     }
 
-    /// The pipes of the last step (or of the set-up).
+    /// The pipes of the last update (or of the set-up).
     pub fn pipes(&self) -> &PipeList {
         &self.pipes
     }
@@ -246,8 +308,14 @@ impl Stage for Conduction {
             }
         };
         // the boundaries
+        if p.every_steps == 0 {
+            return Err(Self::bad(
+                "every_steps = 0, valid range >= 1 (pipeline steps per thermal update)".into(),
+            ));
+        }
         self.sets.clear();
         self.held = vec![false; n];
+        self.held_by = vec![u32::MAX; n];
         for (b, bc) in p.boundaries.iter().enumerate() {
             let set = bc
                 .particles
@@ -263,6 +331,7 @@ impl Stage for Conduction {
                     positive(&format!("boundary {b}: held temperature"), k, "K")?;
                     for &i in &set {
                         self.held[i as usize] = true;
+                        self.held_by[i as usize] = b as u32;
                     }
                 }
                 BoundaryKind::PowerWPerM(q) => {
@@ -277,12 +346,18 @@ impl Stage for Conduction {
         }
         self.boundary_heat_j = vec![0.0; p.boundaries.len()];
         self.net_w = vec![0.0; n];
+        self.solution = vec![0.0; n];
+        self.pending_steps = 0;
+        self.pending_s = 0.0;
         state.ledger.register(HELD);
         state.ledger.register(SUPPLIED);
         Ok(())
     }
 
     fn stable_dt(&self, state: &State) -> Option<DtBound> {
+        if self.params.scheme == Scheme::BackwardEuler {
+            return None;
+        }
         let p = &state.particles;
         let t = state.resources.get::<ThermalState>()?;
         let n = p.len();
@@ -302,40 +377,69 @@ impl Stage for Conduction {
                 best = Some((dt, i));
             }
         }
+        let n_sub = self.params.every_steps.max(1);
         best.map(|(dt_s, i)| DtBound {
-            dt_s,
-            reason: format!("thermal-conduction: m c / sum G at particle {i}"),
+            dt_s: dt_s / n_sub as f64,
+            reason: if n_sub == 1 {
+                format!("thermal-conduction: m c / sum G at particle {i}")
+            } else {
+                format!(
+                    "thermal-conduction: m c / sum G at particle {i}, over {n_sub} sub-cycled steps"
+                )
+            },
         })
     }
 
     fn run(&mut self, state: &mut State) -> Result<(), StageError> {
-        let dt = state.clock.dt_s;
-        let cracks_insulate = self.params.cracks_insulate;
+        // sub-cycling: update every `every_steps` steps, over their summed duration
+        self.pending_steps += 1;
+        self.pending_s += state.clock.dt_s;
+        if self.pending_steps < self.params.every_steps {
+            return Ok(());
+        }
+        let dt = self.pending_s;
+        self.pending_steps = 0;
+        self.pending_s = 0.0;
         self.pipes.gather(
             &state.contacts,
             &state.bonds,
             &state.cracks,
             &state.particles.position,
-            cracks_insulate,
+            self.params.cracks_insulate,
         );
-        let p = &state.particles;
+        let (held_j, supplied_j) = match self.params.scheme {
+            Scheme::ForwardEuler => self.forward_euler(state, dt),
+            Scheme::BackwardEuler => self.backward_euler(state, dt)?,
+        };
+        self.updates += 1;
         let t = state
             .resources
-            .get_mut::<ThermalState>()
+            .get::<ThermalState>()
             .expect("inserted in setup");
-        let eta = self.eta_k_per_w_m;
-        let net = &mut self.net_w;
-        net.fill(0.0);
-        // pipe powers (Eq. 2.29), out of i into j; each pipe's one value is taken from one end
-        // and given to the other, so the exchange is antisymmetric to the bit
-        let pipes = &self.pipes;
-        for k in 0..pipes.len() {
-            let (i, j) = (pipes.i[k] as usize, pipes.j[k] as usize);
-            let q = (t.kelvin[i] - t.kelvin[j]) / (eta * pipes.length_m[k]);
-            net[i] -= q;
-            net[j] += q;
+        if let Some(i) = t.kelvin.iter().position(|x| !(x.is_finite() && *x > 0.0)) {
+            return Err(StageError::Unstable {
+                stage: "thermal-conduction".into(),
+                step: state.clock.step,
+                time_s: state.clock.time_s,
+                location: format!("particle {i}"),
+                what: format!("temperature {} K", t.kelvin[i]),
+                advice: format!(
+                    "the thermal step {dt:e} s exceeds the conduction bound m c / sum G: use \
+                     TimeStepControl::Auto, a smaller fixed step, fewer sub-cycled steps, or \
+                     Scheme::BackwardEuler"
+                ),
+            });
         }
-        // given fluxes: the source Q_v of Eq. 2.28
+        state.ledger.add(HELD, held_j);
+        state.ledger.add(SUPPLIED, supplied_j);
+        Ok(())
+    }
+}
+
+impl Conduction {
+    /// Given fluxes (the source `Q_v` of Eq. 2.28) into `net`, their heat over `dt` booked per
+    /// boundary; returns the heat supplied, J.
+    fn add_fluxes(&mut self, net: &mut [f64], dt: f64) -> f64 {
         let mut supplied_j = 0.0;
         for (b, bc) in self.params.boundaries.iter().enumerate() {
             if let BoundaryKind::PowerWPerM(q) = bc.kind {
@@ -349,10 +453,35 @@ impl Stage for Conduction {
                 supplied_j += heat;
             }
         }
+        supplied_j
+    }
+
+    /// Forward Euler over `dt` (Eqs. 2.29-2.31), the held particles reset afterwards; returns
+    /// the heat held and supplied, J.
+    fn forward_euler(&mut self, state: &mut State, dt: f64) -> (f64, f64) {
+        let p = &state.particles;
+        let t = state
+            .resources
+            .get_mut::<ThermalState>()
+            .expect("inserted in setup");
+        let eta = self.eta_k_per_w_m;
+        let mut net = std::mem::take(&mut self.net_w);
+        net.fill(0.0);
+        // pipe powers (Eq. 2.29), out of i into j; each pipe's one value is taken from one end
+        // and given to the other, so the exchange is antisymmetric to the bit
+        let pipes = &self.pipes;
+        for k in 0..pipes.len() {
+            let (i, j) = (pipes.i[k] as usize, pipes.j[k] as usize);
+            let q = (t.kelvin[i] - t.kelvin[j]) / (eta * pipes.length_m[k]);
+            net[i] -= q;
+            net[j] += q;
+        }
+        let supplied_j = self.add_fluxes(&mut net, dt);
         // forward Euler (Eq. 2.31)
         for i in 0..net.len() {
             t.kelvin[i] += dt * net[i] / (p.mass[i] * t.specific_heat_j_kg_k[i]);
         }
+        self.net_w = net;
         // held temperatures: the heat the reset takes is booked
         let mut held_j = 0.0;
         for (b, bc) in self.params.boundaries.iter().enumerate() {
@@ -367,22 +496,115 @@ impl Stage for Conduction {
                 held_j += heat;
             }
         }
-        if let Some(i) = t.kelvin.iter().position(|x| !(x.is_finite() && *x > 0.0)) {
+        (held_j, supplied_j)
+    }
+
+    /// Backward Euler over `dt` ([`Scheme::BackwardEuler`]): held particles are Dirichlet rows
+    /// (their couplings moved to the free neighbours' right-hand sides); the solution's pipe
+    /// powers then update the reservoirs in flux form. Each held boundary books the change of
+    /// its particles' heat less what flowed into them (pipes and given flux), as the explicit
+    /// update does, so that `sum m c (T - T_0) = HELD + SUPPLIED` to round-off.
+    fn backward_euler(&mut self, state: &mut State, dt: f64) -> Result<(f64, f64), StageError> {
+        let n = state.particles.len();
+        let mut net = std::mem::take(&mut self.net_w);
+        net.fill(0.0);
+        let supplied_j = self.add_fluxes(&mut net, dt);
+        let p = &state.particles;
+        let t = state
+            .resources
+            .get_mut::<ThermalState>()
+            .expect("inserted in setup");
+        let eta = self.eta_k_per_w_m;
+        let sys = &mut self.system;
+        sys.reset(n);
+        for i in 0..n {
+            let c = p.mass[i] * t.specific_heat_j_kg_k[i] / dt;
+            sys.diag[i] = c;
+            sys.rhs[i] = match self.held_by[i] {
+                u32::MAX => c * t.kelvin[i] + net[i],
+                b => c * held_kelvin(&self.params.boundaries, b),
+            };
+        }
+        let pipes = &self.pipes;
+        for k in 0..pipes.len() {
+            let (i, j) = (pipes.i[k] as usize, pipes.j[k] as usize);
+            let g = pipe_conductance_w_k(eta, pipes.length_m[k]);
+            match (self.held_by[i], self.held_by[j]) {
+                (u32::MAX, u32::MAX) => {
+                    sys.diag[i] += g;
+                    sys.diag[j] += g;
+                    sys.couplings.push((i as u32, j as u32, g));
+                }
+                (u32::MAX, bj) => {
+                    sys.diag[i] += g;
+                    sys.rhs[i] += g * held_kelvin(&self.params.boundaries, bj);
+                }
+                (bi, u32::MAX) => {
+                    sys.diag[j] += g;
+                    sys.rhs[j] += g * held_kelvin(&self.params.boundaries, bi);
+                }
+                _ => {}
+            }
+        }
+        let mut x = std::mem::take(&mut self.solution);
+        let solved = self.cholesky.solve(&self.system, &mut x);
+        if let Err(e) = solved {
+            self.solution = x;
+            self.net_w = net;
             return Err(StageError::Unstable {
                 stage: "thermal-conduction".into(),
                 step: state.clock.step,
                 time_s: state.clock.time_s,
-                location: format!("particle {i}"),
-                what: format!("temperature {} K", t.kelvin[i]),
-                advice: format!(
-                    "the step {dt:e} s exceeds the conduction bound m c / sum G: use \
-                     TimeStepControl::Auto or a smaller fixed step"
-                ),
+                location: "backward-Euler system".into(),
+                what: match e {
+                    SolveError::NotPositiveDefinite => "not positive definite".into(),
+                    SolveError::Symbolic(m) => format!("symbolic analysis failed: {m}"),
+                },
+                advice: "check the masses, specific heats and the step (all > 0)".into(),
             });
         }
-        state.ledger.add(HELD, held_j);
-        state.ledger.add(SUPPLIED, supplied_j);
-        Ok(())
+        // the update in flux form: the pipe powers at the new temperatures (held ones at their
+        // temperature) are taken from one end and given to the other, and each free reservoir
+        // gains dt times its net power, so the heat is conserved to the round-off of the sums,
+        // as in the explicit update, not only to the solve's residual (the two updates differ
+        // by that residual times dt / (m c); without this step a proptest case lost 1.2e-12 of
+        // its heat)
+        for i in 0..n {
+            if self.held_by[i] != u32::MAX {
+                x[i] = held_kelvin(&self.params.boundaries, self.held_by[i]);
+            }
+        }
+        for k in 0..pipes.len() {
+            let (i, j) = (pipes.i[k] as usize, pipes.j[k] as usize);
+            let q = (x[i] - x[j]) / (eta * pipes.length_m[k]);
+            net[i] -= q;
+            net[j] += q;
+        }
+        // held particles: the change of their heat less what flowed in (pipes and flux)
+        let mut held_j = 0.0;
+        for i in 0..n {
+            let c = p.mass[i] * t.specific_heat_j_kg_k[i];
+            match self.held_by[i] {
+                u32::MAX => t.kelvin[i] += dt * net[i] / c,
+                b => {
+                    let heat = c * (x[i] - t.kelvin[i]) - dt * net[i];
+                    self.boundary_heat_j[b as usize] += heat;
+                    held_j += heat;
+                    t.kelvin[i] = x[i];
+                }
+            }
+        }
+        self.solution = x;
+        self.net_w = net;
+        Ok((held_j, supplied_j))
+    }
+}
+
+/// The temperature held boundary `b` holds, K.
+fn held_kelvin(boundaries: &[ThermalBoundary], b: u32) -> f64 {
+    match boundaries[b as usize].kind {
+        BoundaryKind::HeldKelvin(k) => k,
+        BoundaryKind::PowerWPerM(_) => unreachable!("held_by names held boundaries"),
     }
 }
 
@@ -612,5 +834,19 @@ pub(crate) mod tests {
                 .to_string();
             assert!(e.contains(message), "{e}");
         }
+    }
+
+    #[test]
+    fn zero_steps_per_update_is_refused() {
+        let mut state = hex_block(3, 3, 1e-3);
+        let mut stages = StageList::new();
+        stages.add(Conduction::new(ConductionParams {
+            every_steps: 0,
+            ..Default::default()
+        }));
+        let e = Pipeline::build(stages, TimeStepControl::Fixed(1e-6), &mut state)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("every_steps = 0, valid range >= 1"), "{e}");
     }
 }

@@ -1,15 +1,18 @@
 //! Property test: the pipes only move heat. In an insulated random network (random sizes,
 //! temperatures, specific heats and bonds, some bonds breaking mid-run) the heat held by the
 //! reservoirs, `sum m c T`, stays what it was to round-off; with held and given-flux boundaries
-//! it changes by exactly what the ledger booked.
+//! it changes by exactly what the ledger booked. Both for the explicit update (at its automatic
+//! step) and the backward-Euler update (at fixed steps drawn from 0.1 to 100 s, bonds breaking),
+//! whose conservation rests on the solve: the pipe terms cancel in the sum of the rows, so the
+//! heat error is `dt` times the sum of the Cholesky residuals.
 
 use hfdem_core::{
     BondSpec, DVec2, Material, ParticleShape, ParticleSpec, Pipeline, StageList, State,
     TimeStepControl,
 };
 use hfdem_thermal::{
-    Conduction, ConductionParams, ParticleSet, PipeResistance, ThermalBoundary, ThermalState, HELD,
-    SUPPLIED,
+    Conduction, ConductionParams, ParticleSet, PipeResistance, Scheme, ThermalBoundary,
+    ThermalState, HELD, SUPPLIED,
 };
 use proptest::prelude::*;
 use rand::{Rng, SeedableRng};
@@ -59,11 +62,13 @@ fn random_network(n: usize, seed: u64) -> State {
     state
 }
 
+/// Explicit at the automatic step (`implicit_dt: None`) or backward Euler at this fixed step.
 fn run(
     mut state: State,
     boundaries: Vec<ThermalBoundary>,
     breaks: &[usize],
     seed: u64,
+    implicit_dt: Option<f64>,
 ) -> (f64, f64, f64) {
     let before = state
         .resources
@@ -77,11 +82,18 @@ fn run(
             area: hfdem_thermal::SpecimenArea::BoundingBox,
         },
         boundaries,
+        scheme: match implicit_dt {
+            None => Scheme::ForwardEuler,
+            Some(_) => Scheme::BackwardEuler,
+        },
         ..Default::default()
     }));
-    let control = TimeStepControl::Auto {
-        safety_factor: 0.9,
-        every_steps: 50,
+    let control = match implicit_dt {
+        None => TimeStepControl::Auto {
+            safety_factor: 0.9,
+            every_steps: 50,
+        },
+        Some(dt) => TimeStepControl::Fixed(dt),
     };
     let mut pipe = Pipeline::build(stages, control, &mut state).unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0xdead);
@@ -113,7 +125,7 @@ proptest! {
         seed in 0u64..1_000_000,
         breaks in proptest::collection::vec(0usize..1000, 0..4),
     ) {
-        let (before, after, booked) = run(random_network(n, seed), Vec::new(), &breaks, seed);
+        let (before, after, booked) = run(random_network(n, seed), Vec::new(), &breaks, seed, None);
         prop_assert_eq!(booked, 0.0);
         let rel = (after - before).abs() / before;
         prop_assert!(rel <= 1e-12, "relative heat error {:e}", rel);
@@ -129,7 +141,38 @@ proptest! {
             ThermalBoundary::held(ParticleSet::List(vec![0, 1]), 900.0),
             ThermalBoundary::flux(ParticleSet::List(vec![2, 3, 4]), power),
         ];
-        let (before, after, booked) = run(random_network(n, seed), boundaries, &[], seed);
+        let (before, after, booked) = run(random_network(n, seed), boundaries, &[], seed, None);
+        let rel = ((after - before) - booked).abs() / before;
+        prop_assert!(rel <= 1e-12, "relative heat error {:e}", rel);
+    }
+
+    #[test]
+    fn backward_euler_conserves_heat_in_an_insulated_network(
+        n in 4usize..80,
+        seed in 0u64..1_000_000,
+        breaks in proptest::collection::vec(0usize..1000, 0..4),
+        dt in 0.1f64..100.0,
+    ) {
+        let (before, after, booked) =
+            run(random_network(n, seed), Vec::new(), &breaks, seed, Some(dt));
+        prop_assert_eq!(booked, 0.0);
+        let rel = (after - before).abs() / before;
+        prop_assert!(rel <= 1e-12, "relative heat error {:e}", rel);
+    }
+
+    #[test]
+    fn backward_euler_changes_the_heat_by_what_the_ledger_booked(
+        n in 6usize..80,
+        seed in 0u64..1_000_000,
+        power in -2.0f64..2.0,
+        dt in 0.1f64..100.0,
+    ) {
+        let boundaries = vec![
+            ThermalBoundary::held(ParticleSet::List(vec![0, 1]), 900.0),
+            ThermalBoundary::flux(ParticleSet::List(vec![1, 2, 3, 4]), power),
+        ];
+        let (before, after, booked) =
+            run(random_network(n, seed), boundaries, &[], seed, Some(dt));
         let rel = ((after - before) - booked).abs() / before;
         prop_assert!(rel <= 1e-12, "relative heat error {:e}", rel);
     }
