@@ -29,6 +29,12 @@
 //!   `eta = sum_p L_p / (2 V k)` over the pipes present when the pipeline is built
 //!   ([`PipeResistance::FromConductivity`], [`pipes::uniform_eta_k_per_w_m`], where the
 //!   check of Eq. 2.39 against the seed text and its dimensions is stated).
+//! - **Thermal expansion** ([`ThermalExpansion`], a stage of its own, phase Prepare): each
+//!   particle's radius grows by `dR = alpha_t R dT` (Eq. 2.40, the mass unchanged) and each
+//!   intact bond's normal force by `kn_b A alpha_b L dT_avg`, compression positive (Eq. 2.41,
+//!   whose printed minus sign belongs to a tension-positive force; the sign is argued and
+//!   tested in [`expansion`]), for the temperature change since it last ran; a free specimen
+//!   then strains by `alpha dT` without bond stress and a restrained one builds `E alpha dT`.
 //! - **Boundary conditions** ([`ThermalBoundary`]): insulated (the default), a held
 //!   temperature on a set of particles (a list, a region, or a band along a segment wall), a
 //!   given power into a set (W per metre of depth, shared equally: the source `Q_v`).
@@ -40,8 +46,11 @@
 //! [`ThermalState`], and books into two heat accounts of the ledger: [`HELD`] (heat the held
 //! temperatures put in) and [`SUPPLIED`] (heat the given fluxes put in). In every system
 //! `sum_i m_i c_i (T_i - T_i,0) = HELD + SUPPLIED` to round-off: the pipes only move heat
-//! (each pipe's power is taken from one end and given to the other; with backward Euler, to the
-//! solve's round-off).
+//! (each pipe's power is taken from one end and given to the other, also by backward Euler,
+//! whose solution's pipe powers update the reservoirs in flux form).
+//!
+//! The [`ThermalExpansion`] stage (phase Prepare) reads [`ThermalState`] and writes the radii
+//! (`Field::Kinematics`) and the bond list's normal forces.
 //!
 //! ## Stepping modes: which one when
 //!
@@ -74,22 +83,25 @@
 //!
 //! ## Not done yet (issue 19, section 1 onwards)
 //!
-//! - thermal expansion of the radii and the bond force change (Eqs. 2.40-2.41);
+//! - bonds breaking under heating: the thermal force change enters the bond list like any
+//!   other load, but no test or case measures the temperature rise of the first break yet;
 //! - the convective-conductive model of fluid in fractures (ch. 2.6), the cases, the benchmark
 //!   row and temperatures in recordings.
 //!
 //! Parameters of the thesis (Table 3, granite at 200 C): `c_v = 1050 J/(kg K)`,
-//! `k = 3 W/(m K)`.
+//! `k = 3 W/(m K)`, `alpha_t = 1e-5 1/K`.
 #![warn(missing_docs)]
 
 pub mod boundary;
 pub mod data;
+pub mod expansion;
 mod implicit;
 pub mod pipes;
 pub mod stage;
 
 pub use boundary::{BoundaryKind, ParticleSet, ThermalBoundary};
 pub use data::ThermalState;
+pub use expansion::{ExpansionParams, ThermalExpansion};
 pub use pipes::PipeList;
 pub use stage::{Conduction, ConductionParams, PipeResistance, Scheme, SpecimenArea};
 
