@@ -27,8 +27,8 @@
 //!   length `2R` this is `24 mu R V / (N K_f a^3)` (derived in `docs/physics.md#explicit-update`).
 //! - Backward Euler: `(V/K_f) P^{n+1} + dt sum c (P^{n+1} - P_j) = S^n - V + Q dt` over the stiff
 //!   domains (Jacobi-preconditioned conjugate gradients within 200 iterations, else a sparse
-//!   Cholesky, [`solve`]), unconditionally stable; an active set keeps partly dry domains at
-//!   zero pressure.
+//!   Cholesky; [`solve`], the `hfdem-sparse` crate shared with `hfdem-thermal`), unconditionally
+//!   stable; an active set keeps partly dry domains at zero pressure.
 //! - Pressure force on a particle at a domain corner: `F = P t R_cw(c_out - c_in)`, the pressure
 //!   integrated over the disk's arc between the contact points of the corner's two channels
 //!   (it points to the centre, no torque; a closed domain's forces sum to zero) (T2.23).
@@ -50,7 +50,9 @@
 pub mod network;
 pub mod params;
 pub mod readout;
-pub mod solve;
+/// The backward-Euler system and its solvers: the shared `hfdem-sparse` crate (conjugate
+/// gradients, sparse Cholesky), under its former path `hfdem_hydro::solve`.
+pub use hfdem_sparse as solve;
 pub mod stage;
 
 pub use network::{pair_key, FaceRole, Topology};

@@ -19,8 +19,10 @@
 //!   which the stage reports to the pipeline (`Stage::stable_dt`; the pipeline's `dt_bound`
 //!   then names `thermal-conduction` when it sets the step), or by backward Euler
 //!   ([`Scheme::BackwardEuler`]), `(m c / dt) T' + sum_p G_p (T_i' - T_j') = (m c / dt) T + Q_v`,
-//!   a symmetric positive definite system (held temperatures as Dirichlet rows) solved by
-//!   sparse Cholesky (faer), unconditionally stable, first order in the step, reporting no bound.
+//!   a symmetric positive definite system (held temperatures as Dirichlet rows, assembled in
+//!   [`stage`]) solved by the sparse Cholesky of `hfdem-sparse` (faer, AMD ordering, sequential:
+//!   the solver the fluid pressure of `hfdem-hydro` uses too), unconditionally stable, first
+//!   order in the step, reporting no bound.
 //! - **Sub-cycling** ([`ConductionParams::every_steps`] = n): the reservoirs are updated every
 //!   n pipeline steps over the n steps' summed duration; the explicit bound is reported divided
 //!   by n, so that the thermal step n dt stays stable.
@@ -95,9 +97,13 @@
 pub mod boundary;
 pub mod data;
 pub mod expansion;
-mod implicit;
 pub mod pipes;
 pub mod stage;
+
+/// The integration tests' set-up (`tests/common`), shared with the unit tests.
+#[cfg(test)]
+#[path = "../tests/common/mod.rs"]
+mod test_common;
 
 pub use boundary::{BoundaryKind, ParticleSet, ThermalBoundary};
 pub use data::ThermalState;

@@ -1,11 +1,33 @@
-//! The `Conduction` stage: explicit heat conduction through the pipes of the contact/bond
-//! graph (thesis Eqs. 2.28-2.31), with held-temperature and given-flux boundaries.
+//! The `Conduction` stage: heat conduction through the pipes of the contact/bond graph
+//! (thesis Eqs. 2.28-2.31), explicit or backward Euler, with held-temperature and given-flux
+//! boundaries.
+//!
+//! ## The backward-Euler system
+//!
+//! Backward Euler of thesis Eq. 2.28 over a step `dt`:
+//!
+//! ```text
+//! (m_i c_i / dt) T_i' + sum_p G_p (T_i' - T_j') = (m_i c_i / dt) T_i + Q_v,i     (free i)
+//! T_i' = T_held,i                                                                (held i)
+//! ```
+//!
+//! A held particle's row is a Dirichlet row: its unknown is known, so its couplings move to the
+//! right-hand sides of its free neighbours (`+ G_p T_held`), and the matrix stays symmetric: a
+//! positive diagonal `m c / dt` plus a network Laplacian over the free particles, symmetric
+//! positive definite. It is assembled here (`Conduction::backward_euler`, one unknown per
+//! particle, the free-free pipes as couplings in pipe order) and solved by the sparse Cholesky
+//! of `hfdem-sparse` ([`DirectSolver`], approximate-minimum-degree ordering, sequential): the
+//! ordering and the symbolic factorisation are kept while the couplings' pattern (the
+//! free-free pipes, in pipe order) is unchanged, and only the numeric factorisation is redone
+//! each step. The unknowns are not keyed, so a changed pattern gets a fresh ordering.
+
+use std::cell::RefCell;
 
 use hfdem_core::{Access, DataId, DtBound, Field, Phase, Stage, StageError, State};
+use hfdem_sparse::{DirectError, DirectSolver, SpdSystem};
 
 use crate::boundary::{BoundaryKind, ThermalBoundary};
 use crate::data::ThermalState;
-use crate::implicit::{Cholesky, SolveError, SpdSystem};
 use crate::pipes::{pipe_conductance_w_k, reservoir_step_bound_s, uniform_eta_k_per_w_m, PipeList};
 use crate::{HELD, SUPPLIED};
 
@@ -48,7 +70,7 @@ pub enum Scheme {
     #[default]
     ForwardEuler,
     /// Backward Euler: `(m c / dt) T' + sum_p G_p (T_i' - T_j') = (m c / dt) T + Q_v`, solved by
-    /// sparse Cholesky (faer, the symbolic analysis kept while the pipes
+    /// the sparse Cholesky of `hfdem-sparse` (faer, the symbolic analysis kept while the pipes
     /// between free particles are unchanged), unconditionally stable and free of overshoot (an
     /// M-matrix: no new extremum) at any step, first order in the step. The stage reports no
     /// step bound: give the step (`TimeStepControl::Fixed`) in a thermal-only pipeline (mechanics
@@ -101,7 +123,7 @@ impl Default for ConductionParams {
 }
 
 /// Heat conduction between the particles' heat reservoirs through thermal pipes (PFC2D
-/// thermal option; thesis ch. 2.5, Eqs. 2.28-2.31), explicit.
+/// thermal option; thesis ch. 2.5, Eqs. 2.28-2.31), explicit or backward Euler.
 ///
 /// Each update (every step, or every [`ConductionParams::every_steps`] steps over their summed
 /// duration `dt`): the pipes are gathered (every touching contact and intact bond,
@@ -140,7 +162,10 @@ pub struct Conduction {
     /// Backward Euler: the system, its solution and the solver.
     system: SpdSystem,
     solution: Vec<f64>,
-    cholesky: Cholesky,
+    cholesky: DirectSolver,
+    /// Scratch of `stable_dt` (which takes `&self`): the pipes' conductances summed per
+    /// particle, W/K.
+    g_sum_w_k: RefCell<Vec<f64>>,
 }
 
 impl Conduction {
@@ -160,7 +185,8 @@ impl Conduction {
             updates: 0,
             system: SpdSystem::default(),
             solution: Vec::new(),
-            cholesky: Cholesky::default(),
+            cholesky: DirectSolver::default(),
+            g_sum_w_k: RefCell::new(Vec::new()),
         }
     }
 
@@ -361,7 +387,9 @@ impl Stage for Conduction {
         let p = &state.particles;
         let t = state.resources.get::<ThermalState>()?;
         let n = p.len();
-        let mut g_sum = vec![0.0f64; n];
+        let mut g_sum = self.g_sum_w_k.borrow_mut();
+        g_sum.clear();
+        g_sum.resize(n, 0.0);
         for k in 0..self.pipes.len() {
             let g = pipe_conductance_w_k(self.eta_k_per_w_m, self.pipes.length_m[k]);
             g_sum[self.pipes.i[k] as usize] += g;
@@ -499,8 +527,9 @@ impl Conduction {
         (held_j, supplied_j)
     }
 
-    /// Backward Euler over `dt` ([`Scheme::BackwardEuler`]): held particles are Dirichlet rows
-    /// (their couplings moved to the free neighbours' right-hand sides); the solution's pipe
+    /// Backward Euler over `dt` ([`Scheme::BackwardEuler`], the system of the module doc): held
+    /// particles are Dirichlet rows (their couplings moved to the free neighbours' right-hand
+    /// sides), solved by the shared sparse Cholesky ([`DirectSolver`]); the solution's pipe
     /// powers then update the reservoirs in flux form. Each held boundary books the change of
     /// its particles' heat less what flowed into them (pipes and given flux), as the explicit
     /// update does, so that `sum m c (T - T_0) = HELD + SUPPLIED` to round-off.
@@ -557,8 +586,8 @@ impl Conduction {
                 time_s: state.clock.time_s,
                 location: "backward-Euler system".into(),
                 what: match e {
-                    SolveError::NotPositiveDefinite => "not positive definite".into(),
-                    SolveError::Symbolic(m) => format!("symbolic analysis failed: {m}"),
+                    DirectError::NotPositiveDefinite => "not positive definite".into(),
+                    DirectError::Symbolic(m) => format!("symbolic analysis failed: {m}"),
                 },
                 advice: "check the masses, specific heats and the step (all > 0)".into(),
             });
@@ -628,51 +657,13 @@ fn bounding_box_area_m2(state: &State) -> f64 {
 pub(crate) mod tests {
     use super::*;
     use crate::boundary::ParticleSet;
-    use hfdem_core::{
-        BondSpec, DVec2, Material, ParticleShape, ParticleSpec, Pipeline, StageList,
-        TimeStepControl,
-    };
+    use hfdem_core::{Pipeline, StageList, TimeStepControl};
 
     /// A hexagonal (triangular) lattice of `nx` by `ny` disks of radius `r`, touching
-    /// neighbours bonded; rows along x, every other one shifted by `r`.
+    /// neighbours bonded; rows along x, every other one shifted by `r` (the integration tests'
+    /// lattice, `tests/common`).
     pub(crate) fn hex_block(nx: usize, ny: usize, r: f64) -> State {
-        let mut state = State::new(vec![Material::default()]);
-        let l = 2.0 * r;
-        let h = 3f64.sqrt() / 2.0 * l;
-        for row in 0..ny {
-            for c in 0..nx {
-                let x = (c as f64 + 0.5 * (row % 2) as f64) * l;
-                let spec = ParticleSpec {
-                    position: DVec2::new(x, row as f64 * h),
-                    velocity: DVec2::ZERO,
-                    spin: 0.0,
-                    radius_m: r,
-                    material: 0,
-                    shape: ParticleShape::Disk,
-                    fixed: false,
-                };
-                state.particles.push(spec, 2650.0);
-            }
-        }
-        let n = state.particles.len();
-        for i in 0..n {
-            for j in i + 1..n {
-                let d = state.particles.position[i].distance(state.particles.position[j]);
-                if (d - l).abs() < 1e-9 * l {
-                    state.bonds.push(BondSpec {
-                        i: i as u32,
-                        j: j as u32,
-                        radius_m: r,
-                        normal_stiffness_pa_m: 1e12,
-                        shear_stiffness_pa_m: 1e12,
-                        tensile_strength_pa: 1e7,
-                        shear_strength_pa: 1e7,
-                        moment_contribution: 1.0,
-                    });
-                }
-            }
-        }
-        state
+        crate::test_common::hex_lattice(nx, ny, r, 1e7, |_, _| false)
     }
 
     fn row(nx: usize, r: usize) -> ParticleSet {

@@ -6,10 +6,9 @@
 //! whose conservation rests on the solve: the pipe terms cancel in the sum of the rows, so the
 //! heat error is `dt` times the sum of the Cholesky residuals.
 
-use hfdem_core::{
-    BondSpec, DVec2, Material, ParticleShape, ParticleSpec, Pipeline, StageList, State,
-    TimeStepControl,
-};
+mod common;
+
+use hfdem_core::{DVec2, Material, Pipeline, StageList, State, TimeStepControl};
 use hfdem_thermal::{
     Conduction, ConductionParams, ParticleSet, PipeResistance, Scheme, ThermalBoundary,
     ThermalState, HELD, SUPPLIED,
@@ -23,16 +22,9 @@ fn random_network(n: usize, seed: u64) -> State {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut state = State::new(vec![Material::default()]);
     for _ in 0..n {
-        let spec = ParticleSpec {
-            position: DVec2::new(rng.random_range(0.0..0.02), rng.random_range(0.0..0.02)),
-            velocity: DVec2::ZERO,
-            spin: 0.0,
-            radius_m: rng.random_range(0.5e-3..1.5e-3),
-            material: 0,
-            shape: ParticleShape::Disk,
-            fixed: false,
-        };
-        state.particles.push(spec, 2650.0);
+        let position = DVec2::new(rng.random_range(0.0..0.02), rng.random_range(0.0..0.02));
+        let radius_m = rng.random_range(0.5e-3..1.5e-3);
+        common::push_disk(&mut state, position, radius_m, false);
     }
     let mut pairs = std::collections::BTreeSet::new();
     for _ in 0..3 * n {
@@ -42,16 +34,7 @@ fn random_network(n: usize, seed: u64) -> State {
         }
     }
     for (i, j) in pairs {
-        state.bonds.push(BondSpec {
-            i,
-            j,
-            radius_m: 1e-3,
-            normal_stiffness_pa_m: 1e12,
-            shear_stiffness_pa_m: 1e12,
-            tensile_strength_pa: 1e7,
-            shear_strength_pa: 1e7,
-            moment_contribution: 1.0,
-        });
+        state.bonds.push(common::bond(i, j, 1e-3, 1e7));
     }
     let kelvin = (0..n).map(|_| rng.random_range(200.0..800.0)).collect();
     let specific_heat_j_kg_k = (0..n).map(|_| rng.random_range(500.0..1500.0)).collect();

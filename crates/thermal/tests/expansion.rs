@@ -19,59 +19,23 @@
 //!   `K alpha dT L (3 ny - 1) / 2`: `ny` in-row bonds each `K alpha dT L` and `ny - 1` diagonal
 //!   ones each `K alpha dT L / 2` along x.
 
+mod common;
+
 use hfdem_bonds::ParallelBonds;
-use hfdem_core::{
-    BondSpec, DVec2, Material, ParticleShape, ParticleSpec, Pipeline, StageList, State,
-    TimeStepControl,
-};
+use hfdem_core::{DVec2, Pipeline, StageList, State, TimeStepControl};
 use hfdem_particles::Leapfrog;
 use hfdem_thermal::{ExpansionParams, ThermalExpansion, ThermalState};
 
 const R: f64 = 1e-3;
-const KN_PA_M: f64 = 1e12;
+const KN_PA_M: f64 = common::BOND_STIFFNESS_PA_M;
 const ALPHA: f64 = 1e-5;
 const DT_K: f64 = 100.0;
 
-/// `nx` by `ny` lattice; `fixed(column, row)` particles do not move.
+/// `nx` by `ny` lattice (bond strength 1e9 Pa) at 300 K; `fixed(column, row)` particles do
+/// not move.
 fn lattice(nx: usize, ny: usize, fixed: impl Fn(usize, usize) -> bool) -> State {
-    let mut state = State::new(vec![Material::default()]);
-    let l = 2.0 * R;
-    let h = 3f64.sqrt() / 2.0 * l;
-    for row in 0..ny {
-        for c in 0..nx {
-            let x = (c as f64 + 0.5 * (row % 2) as f64) * l;
-            state.particles.push(
-                ParticleSpec {
-                    position: DVec2::new(x, row as f64 * h),
-                    velocity: DVec2::ZERO,
-                    spin: 0.0,
-                    radius_m: R,
-                    material: 0,
-                    shape: ParticleShape::Disk,
-                    fixed: fixed(c, row),
-                },
-                2650.0,
-            );
-        }
-    }
+    let mut state = common::hex_lattice(nx, ny, R, 1e9, fixed);
     let n = state.particles.len();
-    for i in 0..n {
-        for j in i + 1..n {
-            let d = state.particles.position[i].distance(state.particles.position[j]);
-            if (d - l).abs() < 1e-9 * l {
-                state.bonds.push(BondSpec {
-                    i: i as u32,
-                    j: j as u32,
-                    radius_m: R,
-                    normal_stiffness_pa_m: KN_PA_M,
-                    shear_stiffness_pa_m: KN_PA_M,
-                    tensile_strength_pa: 1e9,
-                    shear_strength_pa: 1e9,
-                    moment_contribution: 1.0,
-                });
-            }
-        }
-    }
     state
         .resources
         .insert_particle_data(ThermalState::uniform(n, 300.0, 1050.0));

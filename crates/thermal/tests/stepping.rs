@@ -20,10 +20,9 @@
 //! u(x, t) = sum_(k odd) (4 u_0 / (k pi)) sin(k pi x / l) exp(-D (k pi / l)^2 t).
 //! ```
 
-use hfdem_core::{
-    BondSpec, DVec2, Material, ParticleShape, ParticleSpec, Pipeline, StageList, State,
-    TimeStepControl,
-};
+mod common;
+
+use hfdem_core::{Pipeline, StageList, State, TimeStepControl};
 use hfdem_thermal::{
     Conduction, ConductionParams, ParticleSet, PipeResistance, Scheme, ThermalBoundary,
     ThermalState,
@@ -38,45 +37,7 @@ fn eta() -> f64 {
 
 /// A hexagonal lattice of `nx` by `ny` disks, touching neighbours bonded (`ny = 1`: a chain).
 fn lattice(nx: usize, ny: usize) -> State {
-    let mut state = State::new(vec![Material::default()]);
-    let l = 2.0 * R;
-    let h = 3f64.sqrt() / 2.0 * l;
-    for row in 0..ny {
-        for c in 0..nx {
-            let x = (c as f64 + 0.5 * (row % 2) as f64) * l;
-            state.particles.push(
-                ParticleSpec {
-                    position: DVec2::new(x, row as f64 * h),
-                    velocity: DVec2::ZERO,
-                    spin: 0.0,
-                    radius_m: R,
-                    material: 0,
-                    shape: ParticleShape::Disk,
-                    fixed: false,
-                },
-                2650.0,
-            );
-        }
-    }
-    let n = state.particles.len();
-    for i in 0..n {
-        for j in i + 1..n {
-            let d = state.particles.position[i].distance(state.particles.position[j]);
-            if (d - l).abs() < 1e-9 * l {
-                state.bonds.push(BondSpec {
-                    i: i as u32,
-                    j: j as u32,
-                    radius_m: R,
-                    normal_stiffness_pa_m: 1e12,
-                    shear_stiffness_pa_m: 1e12,
-                    tensile_strength_pa: 1e7,
-                    shear_strength_pa: 1e7,
-                    moment_contribution: 1.0,
-                });
-            }
-        }
-    }
-    state
+    common::hex_lattice(nx, ny, R, 1e7, |_, _| false)
 }
 
 fn params(scheme: Scheme, every_steps: u32, boundaries: Vec<ThermalBoundary>) -> ConductionParams {
@@ -167,7 +128,7 @@ fn the_sub_cycled_bound_is_the_explicit_bound_over_n() {
 #[test]
 fn sub_cycled_and_every_step_explicit_agree_to_first_order_in_dt() {
     // explicit bound of the block: an interior disk, m c / (6 G)
-    let mass = 2650.0 * PI * R * R;
+    let mass = common::DENSITY_KG_M3 * PI * R * R;
     let bound = mass * 1050.0 / (6.0 / (eta() * 2.0 * R));
     let n = 8u32;
     let t_end = 24.0 * bound;
@@ -232,7 +193,7 @@ fn chain_run(m: usize, dt: f64, t: f64) -> (Vec<f64>, u64) {
 #[test]
 fn backward_euler_on_a_chain_is_its_modal_form_and_first_order_in_dt() {
     let m = 20usize;
-    let c = 2650.0 * PI * R * R * 1050.0;
+    let c = common::DENSITY_KG_M3 * PI * R * R * 1050.0;
     let g = 1.0 / (eta() * 2.0 * R);
     let explicit_bound = c / (2.0 * g);
     let t = 40.0 * explicit_bound;
@@ -261,7 +222,7 @@ fn backward_euler_on_a_chain_follows_the_finite_bar_fourier_series() {
     // the continuum bar: D = G L^2 / C, l = M L, u_0 = -100 K
     let m = 20usize;
     let l = 2.0 * R;
-    let c = 2650.0 * PI * R * R * 1050.0;
+    let c = common::DENSITY_KG_M3 * PI * R * R * 1050.0;
     let g = 1.0 / (eta() * 2.0 * R);
     let d = g * l * l / c;
     let len = m as f64 * l;

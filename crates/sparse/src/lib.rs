@@ -1,21 +1,47 @@
-//! The backward-Euler pressure system and its two solvers.
+//! # hfdem-sparse: sparse symmetric positive definite solves
 //!
-//! The system `(V_i / K_f) P_i + dt sum_j c_ij (P_i - P_j) = b_i` over the stiff domains is
-//! symmetric positive definite (a network Laplacian plus a positive diagonal).
+//! The implicit updates of hfdem lead to one kind of linear system: `A x = b` with `A` a
+//! network Laplacian plus a positive diagonal,
+//!
+//! ```text
+//! A_ii = d_i + sum_j w_ij,   A_ij = -w_ij   (w_ij > 0, d_i > 0),
+//! ```
+//!
+//! symmetric positive definite (and an M-matrix). [`SpdSystem`] holds it as its diagonal and
+//! its list of couplings `(a, b, w)`. Two users:
+//!
+//! - `hfdem-hydro`, the backward-Euler fluid pressure over the stiff domains of the pore
+//!   network, `(V_i / K_f) P_i + dt sum_j c_ij (P_i - P_j) = b_i` (its `solve` module is this
+//!   crate);
+//! - `hfdem-thermal`, the backward-Euler heat conduction between the particles' reservoirs,
+//!   `(m_i c_i / dt) T_i + sum_p G_p (T_i - T_j) = b_i` (held temperatures as Dirichlet rows).
+//!
+//! ## Methods
 //!
 //! - [`SpdSystem::solve`]: Jacobi-preconditioned conjugate gradients, matrix-free from the list
 //!   of couplings. The Jacobi preconditioner takes out the large spread of domain volumes (a
 //!   borehole is 10^4 times a pore); it is cheap while the diagonal `V / K_f` matters, but when
 //!   `dt c / (V / K_f)` is large (very low viscosity, wide channels) the system is nearly a pure
 //!   Laplacian and the iterations grow with the network's diameter squared.
-//! - [`DirectSolver`]: sparse Cholesky `A = L L^T` with an approximate-minimum-degree ordering
-//!   (faer's supernodal/simplicial factorisation). Its cost does not depend on the conditioning;
-//!   the ordering and symbolic factorisation are kept while the couplings' pattern is unchanged,
-//!   and only the numeric factorisation is redone each solve. Sequential, so its bits do not
-//!   depend on the thread count.
+//! - [`DirectSolver`]: sparse Cholesky `A = L L^T` with an approximate-minimum-degree (AMD)
+//!   ordering (faer 0.23's supernodal/simplicial factorisation). Its cost does not depend on the
+//!   conditioning; the ordering and symbolic factorisation are kept while the couplings'
+//!   pattern (the `(a, b)` sequence, in order) is unchanged, and only the numeric factorisation
+//!   is redone each solve.
+//! - Pattern changes with keyed unknowns ([`DirectSolver::solve_keyed`], e.g. the hydro domain
+//!   numbers): the last elimination order is carried over to the new unknowns by key (the new
+//!   ones last) instead of computing a fresh AMD ordering, as long as the factor's fill (entries
+//!   of `L` per entry of `A`) stays within `FILL_SLACK` = 1.25 times that of the last fresh
+//!   ordering; past it a fresh ordering is computed. Any permutation gives the same
+//!   factorisation up to round-off, only its fill differs.
 //!
-//! The stage (`stage::pressure`) tries conjugate gradients within an iteration budget and falls
-//! back to the direct solve.
+//! Everything runs on one thread (`Par::Seq` in every faer call), so the bits of a solution do
+//! not depend on the thread count of the run.
+//!
+//! `hfdem-hydro`'s pressure stage (`stage::pressure`) tries conjugate gradients within an
+//! iteration budget and falls back to the direct solve; `hfdem-thermal`'s conduction stage
+//! uses the direct solve alone.
+#![warn(missing_docs)]
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::llt::factor::LltRegularization;
@@ -176,6 +202,13 @@ pub struct DirectSolver {
     pub analyses: u64,
     /// Of those, the ones that computed a fresh (approximate-minimum-degree) ordering.
     pub orderings: u64,
+}
+
+impl Clone for DirectSolver {
+    /// A fresh solver (the analysis is redone at the next solve; the counters start at 0).
+    fn clone(&self) -> Self {
+        Self::default()
+    }
 }
 
 impl std::fmt::Debug for DirectSolver {
@@ -559,6 +592,58 @@ mod tests {
         plain.solve(&s1, &mut x).unwrap();
         plain.solve(&s2, &mut x2).unwrap();
         assert_eq!((plain.analyses, plain.orderings), (2, 2));
+    }
+
+    /// A 1D chain with a known solution, solved three times with one analysis, then with one
+    /// coupling fewer (a new analysis); an indefinite matrix is refused.
+    #[test]
+    fn solves_a_chain_and_keeps_its_analysis() {
+        // 1D chain: diag 1 + 2w (ends 1 + w), couplings w; x = 1..n must reproduce A x
+        let (n, w) = (30usize, 1e3);
+        let mut sys = SpdSystem::default();
+        sys.reset(n);
+        for i in 0..n {
+            sys.diag[i] = 1.0;
+        }
+        for i in 0..n - 1 {
+            sys.diag[i] += w;
+            sys.diag[i + 1] += w;
+            sys.couplings.push((i as u32, i as u32 + 1, w));
+        }
+        let exact: Vec<f64> = (0..n).map(|i| 1.0 + i as f64).collect();
+        for i in 0..n {
+            sys.rhs[i] = sys.diag[i] * exact[i];
+        }
+        for &(a, b, w) in &sys.couplings {
+            sys.rhs[a as usize] -= w * exact[b as usize];
+            sys.rhs[b as usize] -= w * exact[a as usize];
+        }
+        let mut chol = DirectSolver::default();
+        let mut x = vec![0.0; n];
+        for _ in 0..3 {
+            chol.solve(&sys, &mut x).unwrap();
+            for i in 0..n {
+                assert!((x[i] - exact[i]).abs() < 1e-9 * exact[i], "{i}: {}", x[i]);
+            }
+        }
+        assert_eq!(chol.analyses, 1);
+        // a clone is a fresh solver that gives the same solution
+        let mut fresh = chol.clone();
+        assert_eq!(fresh.analyses, 0);
+        let mut y = vec![0.0; n];
+        fresh.solve(&sys, &mut y).unwrap();
+        assert_eq!(x, y);
+        sys.couplings.pop();
+        sys.diag[n - 2] -= w;
+        sys.diag[n - 1] -= w;
+        chol.solve(&sys, &mut x).unwrap();
+        assert_eq!(chol.analyses, 2);
+        // an indefinite matrix is refused
+        sys.diag[3] = -1.0;
+        assert_eq!(
+            chol.solve(&sys, &mut x),
+            Err(DirectError::NotPositiveDefinite)
+        );
     }
 
     #[test]
