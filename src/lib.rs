@@ -11,7 +11,9 @@
 //! - [`specimen`] (`hfdem-specimen`): specimen genesis, specimen files, the load frame;
 //! - [`lubrication`] (`hfdem-lubrication`): squeeze films and the drag of a fluid at rest;
 //! - [`hydro`] (`hfdem-hydro`): the pore-network fluid;
-//! - [`thermal`] (`hfdem-thermal`): heat conduction through the pipes of bonded rock;
+//! - [`sparse`] (`hfdem-sparse`): the sparse solvers of the fluid and heat stages;
+//! - [`thermal`] (`hfdem-thermal`): heat conduction through the pipes of bonded rock, thermal
+//!   expansion;
 //! - [`lab`] (`hfdem-lab`): the lab tests of bonded rock (compression, tension, Brazilian) and
 //!   the measurements on their curves and crack patterns;
 //! - [`record`] (`hfdem-record`): MCAP recordings;
@@ -29,6 +31,7 @@ pub use hfdem_lubrication as lubrication;
 pub use hfdem_particles as particles;
 pub use hfdem_record as record;
 pub use hfdem_scenario as scenario;
+pub use hfdem_sparse as sparse;
 pub use hfdem_specimen as specimen;
 pub use hfdem_thermal as thermal;
 pub use hfdem_viz as viz;

@@ -1,5 +1,5 @@
-//! The study cases, one module each, grouped by family (`dry`, `wet`, `lab`, `hydro`; the
-//! `thermal` and `proppant` cases will go to folders of their own), the one table that
+//! The study cases, one module each, grouped by family (`dry`, `wet`, `lab`, `hydro`,
+//! `thermal`; the `proppant` cases will go to a folder of their own), the one table that
 //! registers them ([`Setup`]) and the set-up they share (pipeline builders, time control).
 //!
 //! A case is a parameter struct (its `setup` block) that implements [`Case`]: its kebab name,
@@ -23,6 +23,7 @@ use std::sync::Arc;
 pub mod dry;
 pub mod hydro;
 pub mod lab;
+pub mod thermal;
 pub mod wet;
 
 /// One study case: the parameter struct of its `setup` block, with what the runner needs to
@@ -151,6 +152,9 @@ cases! {
     HydrofracViscosity => hydro::viscosity::HydrofracViscosity,
     /// Borehole pressure ramps at several strain rates: initiation pressure against rate.
     HydrofracLoadingRate => hydro::loading_rate::HydrofracLoadingRate,
+    /// Heat conduction across a bonded strip held at two temperatures: the Fourier series of a
+    /// slab, and erfc for one end held.
+    Conduction1d => thermal::conduction_1d::Conduction1d,
 }
 
 /// What a case gets from the runner besides its scenario: progress reporting, the recorder and

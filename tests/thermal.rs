@@ -1,0 +1,102 @@
+//! The thermal cases (`conduction-1d`, `thermal-expansion`): their verdicts, their orders of
+//! convergence, their bits across thread counts, and their input checks.
+
+mod common;
+use common::*;
+use hfdem::scenario::{RunSummary, Verdict};
+
+fn metric(s: &RunSummary, name: &str) -> f64 {
+    s.metrics
+        .iter()
+        .find(|m| m.name.starts_with(name))
+        .unwrap_or_else(|| panic!("no metric {name}: {:?}", s.metrics))
+        .value
+}
+
+#[test]
+fn conduction_1d_passes_and_its_row_means_converge_at_second_order() {
+    let fine = run_with_threads(&load("conduction-1d", &[]), 2);
+    assert_eq!(fine.verdict(), Verdict::Pass, "{}", fine.table());
+    let coarse = run_with_threads(&load("conduction-1d", &["setup.radius_m=2e-3"]), 2);
+    for fo in ["0.02", "0.1", "0.3"] {
+        let name = format!("row means: largest |T_row - T_series| / dT_max at Fo = {fo}");
+        let (e2, e1) = (metric(&coarse, &name), metric(&fine, &name));
+        // R halves: a second-order error falls by 4 (measured 3.8 to 4.1)
+        let order = (e2 / e1).log2();
+        assert!(
+            order > 1.8 && order < 2.3,
+            "Fo = {fo}: {e2:e} -> {e1:e}, order {order}"
+        );
+    }
+}
+
+#[test]
+fn conduction_1d_gives_the_same_bits_on_one_and_two_threads() {
+    let l = load("conduction-1d", &["setup.radius_m=2e-3"]);
+    let (a, b) = (run_with_threads(&l, 1), run_with_threads(&l, 2));
+    assert_eq!(a.fingerprint, b.fingerprint);
+    assert_eq!(a.steps, b.steps);
+}
+
+#[test]
+fn conduction_1d_backward_euler_is_first_order_in_its_step() {
+    // steps of 48 and 24 s, 14 and 7 times the explicit bound m c / sum G (3.3 s at R = 2 mm):
+    // stable, and the error (dominated by the step's) halves with the step
+    let run = |dt: &str| {
+        let s = run_with_threads(
+            &load(
+                "conduction-1d",
+                &[
+                    "setup.radius_m=2e-3",
+                    "setup.scheme=BackwardEuler",
+                    &format!("time.dt_s={dt}"),
+                    "setup.semi_infinite=None",
+                    "setup.tolerance=1",
+                ],
+            ),
+            2,
+        );
+        metric(
+            &s,
+            "row means: largest |T_row - T_series| / dT_max at Fo = 0.1",
+        )
+    };
+    let (e48, e24) = (run("48"), run("24"));
+    let order = (e48 / e24).log2();
+    assert!(
+        order > 0.8 && order < 1.2,
+        "{e48:e} -> {e24:e}, order {order}"
+    );
+}
+
+#[test]
+fn thermal_inputs_out_of_range_exit_2_naming_field_and_range() {
+    let path = scenarios().join("conduction-1d.ron");
+    for (set, field, range) in [
+        (
+            "setup.material.conductivity_w_m_k=-3",
+            "setup.material.conductivity_w_m_k",
+            "in [1e-3, 1e3] W/(m K)",
+        ),
+        (
+            "setup.material.specific_heat_j_kg_k=0",
+            "setup.material.specific_heat_j_kg_k",
+            "in (0, 1e5] J/(kg K)",
+        ),
+        (
+            "setup.initial_kelvin=-1",
+            "setup.initial_kelvin",
+            "in (0, 1e4] K (absolute)",
+        ),
+        (
+            "setup.scheme=BackwardEuler",
+            "setup.scheme",
+            "BackwardEuler with time.dt_s set",
+        ),
+    ] {
+        let e = hfdem::scenario::load(&path, &[set.to_string()]).expect_err(set);
+        assert_eq!(e.exit_code(), 2, "{set}");
+        let msg = e.to_string();
+        assert!(msg.contains(field) && msg.contains(range), "{set}: {msg}");
+    }
+}
