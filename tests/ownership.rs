@@ -21,6 +21,9 @@ fn every_stage() -> Vec<Box<dyn Stage>> {
     std::fs::create_dir_all(&dir).unwrap();
     let recorder = Recorder::create(&dir.join("table.mcap"), &serde_json::json!({})).unwrap();
     vec![
+        Box::new(hfdem::thermal::ThermalExpansion::new(
+            hfdem::thermal::ExpansionParams::default(),
+        )),
         Box::new(Gravity),
         Box::new(LinearContact::new(LinearContactParams::default())),
         Box::new(ParallelBonds::new()),

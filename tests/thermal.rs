@@ -100,3 +100,44 @@ fn thermal_inputs_out_of_range_exit_2_naming_field_and_range() {
         assert!(msg.contains(field) && msg.contains(range), "{set}: {msg}");
     }
 }
+
+/// A lab specimen of 12 x 24 mm with R_min 0.6 mm (about 10 disks across), one seed, in a
+/// temporary folder.
+fn small_specimen(tag: &str) -> Vec<String> {
+    let d = std::env::temp_dir().join(format!("hfdem-thermal-{}-{tag}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    vec![
+        "setup.specimen.seeds=[3]".into(),
+        "setup.specimen.genesis.width_m=0.012".into(),
+        "setup.specimen.genesis.height_m=0.024".into(),
+        "setup.specimen.genesis.radii.min_radius_m=0.6e-3".into(),
+        format!("setup.specimen.file=\"{}/lab-{{seed}}.json\"", d.display()),
+    ]
+}
+
+#[test]
+fn thermal_expansion_reduced_passes_and_breaks_on_any_thread_count() {
+    // the small specimen with shorter ramps (5000 steps: about 12 wave crossings of its 24 mm)
+    // and a faster heating to the first break (0.01 K per step); the tolerances are the full
+    // case's
+    let mut sets = small_specimen("expansion");
+    sets.extend(
+        [
+            "setup.ramp_steps=5000",
+            "setup.settle_steps=5000",
+            "setup.first_break.kelvin_per_step=0.01",
+        ]
+        .map(String::from),
+    );
+    let sets: Vec<&str> = sets.iter().map(String::as_str).collect();
+    let l = load("thermal-expansion", &sets);
+    let one = run_with_threads(&l, 1);
+    let two = run_with_threads(&l, 2);
+    assert_eq!(
+        one.fingerprint, two.fingerprint,
+        "bits differ between 1 and 2 threads"
+    );
+    assert_eq!(two.verdict(), Verdict::Pass, "{}", two.table());
+    let rise = metric(&two, "first break: temperature rise");
+    assert!(rise > 100.0 && rise < 1000.0, "first break at {rise} K");
+}

@@ -83,12 +83,14 @@
 //! contacts come and go, and each change redoes the symbolic analysis), but sub-cycled forward
 //! Euler is the cheaper choice there.
 //!
-//! ## Not done yet (issue 19, section 1 onwards)
+//! ## Cases and what is not done yet (issue 19)
 //!
-//! - bonds breaking under heating: the thermal force change enters the bond list like any
-//!   other load, but no test or case measures the temperature rise of the first break yet;
-//! - the convective-conductive model of fluid in fractures (ch. 2.6), the cases, the benchmark
-//!   row and temperatures in recordings.
+//! The scenario cases `conduction-1d` (a bonded strip against the slab's Fourier series and
+//! `erfc`, second order in the grain size) and `thermal-expansion` (free strain against
+//! `alpha dT`, the stress in a rigid box, and the temperature rise of the first bond break)
+//! run these stages (`crates/scenario/src/cases/thermal/`). Not done yet: the
+//! convective-conductive model of fluid in fractures (ch. 2.6), its cases, the benchmark row and
+//! temperatures in recordings.
 //!
 //! Parameters of the thesis (Table 3, granite at 200 C): `c_v = 1050 J/(kg K)`,
 //! `k = 3 W/(m K)`, `alpha_t = 1e-5 1/K`.

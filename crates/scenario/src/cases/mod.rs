@@ -155,6 +155,9 @@ cases! {
     /// Heat conduction across a bonded strip held at two temperatures: the Fourier series of a
     /// slab, and erfc for one end held.
     Conduction1d => thermal::conduction_1d::Conduction1d,
+    /// A bonded specimen heated free and in a rigid box: strain against alpha dT, stress
+    /// against the walls closing by alpha dT, and the rise at which the first bond breaks.
+    ThermalExpansion => thermal::expansion::ThermalExpansion,
 }
 
 /// What a case gets from the runner besides its scenario: progress reporting, the recorder and

@@ -4,6 +4,7 @@
 //! the checks of the thermal material block.
 
 pub mod conduction_1d;
+pub mod expansion;
 
 use crate::format::{Check, TopLevel};
 use hfdem_bonds::specimen::HexBlock;
