@@ -97,6 +97,7 @@
 #![warn(missing_docs)]
 
 pub mod boundary;
+pub mod convection;
 pub mod data;
 pub mod expansion;
 pub mod pipes;
