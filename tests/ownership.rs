@@ -28,8 +28,24 @@ fn every_stage() -> Vec<Box<dyn Stage>> {
         Box::new(LinearContact::new(LinearContactParams::default())),
         Box::new(ParallelBonds::new()),
         Box::new(Lubrication::new(LubricationParams::default())),
-        Box::new(PoreNetwork::new(HydroParams::new(FluidParams::default()))),
+        Box::new(PoreNetwork::new(HydroParams {
+            heat: Some(hfdem::hydro::FluidHeat {
+                heat_capacity_j_m3_k: 4.18e6,
+                initial_kelvin: 293.15,
+                injection_kelvin: 293.15,
+                drained_inflow_kelvin: 293.15,
+            }),
+            ..HydroParams::new(FluidParams::default())
+        })),
         Box::new(QuiescentDrag::new(QuiescentDragParams::default())),
+        Box::new(hfdem::thermal::FractureHeat::new(
+            hfdem::thermal::FractureHeatParams {
+                fluid_conductivity_w_m_k: 0.6,
+                fluid_density_kg_m3: 1000.0,
+                fluid_viscosity_pa_s: 1e-3,
+                coupling: hfdem::thermal::Coupling::TwoWay,
+            },
+        )),
         Box::new(hfdem::thermal::Conduction::new(
             hfdem::thermal::ConductionParams::default(),
         )),

@@ -35,16 +35,27 @@
 //! - Merges and splits: after an edge-set change every new domain is linked to the old ones it
 //!   overlaps; each linked group shares its fluid by volume (equal pressure), so a merge gives
 //!   the volume-weighted pressure and a split keeps the parent's.
+//! - Fluid heat (optional, [`HydroParams::heat`]): each domain's fluid holds the heat
+//!   `H_d = rho_f c_p S_d T_d`, moved upwind with the fluid (`q H_up / S_up` per channel, at the
+//!   start-of-(sub-)step densities), brought in by the borehole and drained edges at their
+//!   inflow temperatures, carried out through drained edges, shared by volume in merges and
+//!   splits; a step whose largest domain outflow exceeds the domain's store (Courant number
+//!   above 1) stops with a diagnostic. Other stages add heat to the domains through
+//!   [`FluidHeatInput`] (the convective exchange with the rock, `hfdem-thermal`'s
+//!   `FractureHeat`); the ledger [`FluidHeatLedger`] closes to rounding.
 //!
 //! ## Shared state
 //! Reads particle kinematics and radii, the contact list (touching pairs, normal forces), the
 //! bond list (intact pairs, bond normal force) and the crack log (broken pairs); accumulates
 //! pressure forces into the particle forces. The topology, channels and working arrays are the
 //! stage's own; after each step it publishes the [`PoreFluid`] resource of the state (readout,
-//! mass ledger, per-domain pressures and volumes), which drivers and other stages read
+//! mass ledger, per-domain pressures and volumes, and with fluid heat the [`FluidHeatView`]:
+//! per-domain heat and stores, per-channel walls, domains, aperture, length, volume and heat
+//! moved), which drivers and other stages read
 //! (`state.resources.get::<PoreFluid>()`, declared as `Field::Data(DataId::of::<PoreFluid>())`).
 //! A driver that needs more (a [`DomainView`] snapshot) reaches the stage through its
-//! `StageKey`.
+//! `StageKey`. With fluid heat it also reads the [`FluidHeatInput`] another stage wrote in the
+//! previous step.
 #![warn(missing_docs)]
 
 pub mod network;
@@ -57,8 +68,10 @@ pub mod stage;
 
 pub use network::{pair_key, FaceRole, Topology};
 pub use params::{
-    Borehole, BoreholeLoading, Boundaries, Boundary, FluidParams, FluidUpdate, HydroParams,
-    PressureStage,
+    Borehole, BoreholeLoading, Boundaries, Boundary, FluidHeat, FluidParams, FluidUpdate,
+    HydroParams, PressureStage,
 };
-pub use readout::{DomainView, HydroReadout, PoreFluid, UpdateUsed};
+pub use readout::{
+    DomainView, FluidHeatInput, FluidHeatLedger, FluidHeatView, HydroReadout, PoreFluid, UpdateUsed,
+};
 pub use stage::{pressure_of, PoreNetwork};

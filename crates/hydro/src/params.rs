@@ -232,6 +232,27 @@ pub struct HydroParams {
     /// Whether pressure forces act on the particles (off for a permeability test on a fixed
     /// skeleton).
     pub pressure_forces: bool,
+    /// Heat carried by the fluid (none: the fluid carries no temperature). The stage advects it
+    /// with the fluid; the exchange with the rock is `hfdem-thermal`'s (`FractureHeat`).
+    pub heat: Option<FluidHeat>,
+}
+
+/// The heat the pore fluid carries: each domain holds the heat `H_d = rho_f c_p S_d T_d` of its
+/// store `S_d` (J per metre of depth), moved upwind with the fluid along the channels, through
+/// the borehole and the drained edges, and shared by volume in merges and splits like the
+/// fluid. Other stages add heat to the domains through [`crate::FluidHeatInput`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FluidHeat {
+    /// Volumetric heat capacity `rho_f c_p` of the fluid, J/(m^3 K) (water: 4.18e6). Valid:
+    /// (0, 1e8].
+    pub heat_capacity_j_m3_k: f64,
+    /// Temperature of the fluid in every domain at the start (the borehole's holds the injected
+    /// fluid: `injection_kelvin`), K. Valid: (0, 1e4].
+    pub initial_kelvin: f64,
+    /// Temperature of the fluid the borehole injects, K. Valid: (0, 1e4].
+    pub injection_kelvin: f64,
+    /// Temperature of the fluid that enters through a drained edge, K. Valid: (0, 1e4].
+    pub drained_inflow_kelvin: f64,
 }
 
 impl HydroParams {
@@ -244,6 +265,7 @@ impl HydroParams {
             boundaries: Boundaries::sealed(),
             borehole: None,
             pressure_forces: true,
+            heat: None,
         }
     }
 
@@ -288,6 +310,25 @@ impl HydroParams {
             1e10,
         )?;
         check("explicit_safety", self.explicit_safety, 1e-6, 1.0)?;
+        if let Some(h) = &self.heat {
+            if !(h.heat_capacity_j_m3_k > 0.0 && h.heat_capacity_j_m3_k <= 1e8) {
+                return Err(format!(
+                    "heat.heat_capacity_j_m3_k = {} is outside the valid range (0, 1e8]",
+                    h.heat_capacity_j_m3_k
+                ));
+            }
+            for (name, t) in [
+                ("heat.initial_kelvin", h.initial_kelvin),
+                ("heat.injection_kelvin", h.injection_kelvin),
+                ("heat.drained_inflow_kelvin", h.drained_inflow_kelvin),
+            ] {
+                if !(t > 0.0 && t <= 1e4) {
+                    return Err(format!(
+                        "{name} = {t} is outside the valid range (0, 1e4] K"
+                    ));
+                }
+            }
+        }
         if let FluidUpdate::Explicit { max_substeps } = self.update {
             if !(1..=100_000).contains(&max_substeps) {
                 return Err(format!(

@@ -147,6 +147,94 @@ pub struct PoreFluid {
     pub domain_pressure_pa: Vec<f64>,
     /// Apparent volume of each domain, m^3 (t = 1 m).
     pub domain_volume_m3: Vec<f64>,
+    /// The fluid's heat, when the stage carries it ([`crate::HydroParams::heat`]).
+    pub heat: Option<FluidHeatView>,
+}
+
+/// The heat of the pore fluid after a step, and what each channel carried during it: what the
+/// convective exchange of `hfdem-thermal` reads. Per-channel arrays are indexed by the channel
+/// (edge) number of the stage's current topology, per-domain ones by the domain number.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct FluidHeatView {
+    /// Volumetric heat capacity `rho_f c_p` of the fluid, J/(m^3 K).
+    pub heat_capacity_j_m3_k: f64,
+    /// Heat of each domain's fluid, J (per metre of depth).
+    pub domain_heat_j: Vec<f64>,
+    /// Fluid store of each domain (volume at zero pressure), m^3; its temperature is
+    /// `domain_heat_j / (heat_capacity_j_m3_k domain_stored_m3)`.
+    pub domain_stored_m3: Vec<f64>,
+    /// The two wall particles `(i, j)` of each channel.
+    pub wall_i: Vec<u32>,
+    /// See [`Self::wall_i`].
+    pub wall_j: Vec<u32>,
+    /// The domains on either side of each channel, `a` and `b` (`u32::MAX` for `b`: the
+    /// exterior, a specimen edge).
+    pub domain_a: Vec<u32>,
+    /// See [`Self::domain_a`].
+    pub domain_b: Vec<u32>,
+    /// Aperture of each channel in this step, m.
+    pub aperture_m: Vec<f64>,
+    /// Length of each channel, `R_i + R_j`, m.
+    pub length_m: Vec<f64>,
+    /// Fluid volume (store) the channel moved from `a` to `b` in the step (negative: from `b`
+    /// to `a`), m^3, summed over the step's sub-steps.
+    pub moved_m3: Vec<f64>,
+    /// Heat the fluid carried with that volume (upwind: at the temperature of the domain it
+    /// left, or of the drained edge's inflow), J.
+    pub moved_heat_j: Vec<f64>,
+    /// The largest fraction of its store a domain sent out in one (sub-)step of this step:
+    /// upwind advection is bounded (no new extremum) while it stays at most 1.
+    pub max_courant: f64,
+    /// Heat ledger of the fluid, J: at the start, injected at the borehole, carried out and in
+    /// through drained edges, released (with fluid that left the network), added by other
+    /// stages ([`crate::FluidHeatInput`]).
+    pub ledger: FluidHeatLedger,
+}
+
+/// The fluid's heat ledger, J per metre of depth: at every step the domains hold
+/// `initial + injected - outflow + inflow - released + added` to rounding.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct FluidHeatLedger {
+    /// Heat of the fluid at the start.
+    pub initial_j: f64,
+    /// Heat the borehole put in with its fluid.
+    pub injected_j: f64,
+    /// Heat that left through drained edges.
+    pub outflow_j: f64,
+    /// Heat that came in through drained edges.
+    pub inflow_j: f64,
+    /// Heat of fluid that left the network otherwise (a domain opened to a sealed edge).
+    pub released_j: f64,
+    /// Heat other stages added to the domains.
+    pub added_j: f64,
+}
+
+impl FluidHeatLedger {
+    /// What the domains should hold, J.
+    pub fn expected_j(&self) -> f64 {
+        self.initial_j + self.injected_j - self.outflow_j + self.inflow_j - self.released_j
+            + self.added_j
+    }
+}
+
+/// Heat for the pore fluid's domains from another stage (the convective exchange), J per
+/// domain, numbered as the [`PoreFluid`] of hydro step `step` (its `readout.step`). The
+/// pore-network stage adds it at the start of its next step, before any topology change, once.
+/// The writer declares `Access::Write(Field::Data(DataId::of::<FluidHeatInput>()))`; the
+/// pore-network stage, listed before it, reads the previous step's (`Access::ReadPrevious`).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct FluidHeatInput {
+    /// The hydro step whose domain numbering `joules` uses.
+    pub step: u64,
+    /// Heat to add to each domain, J.
+    pub joules: Vec<f64>,
+}
+
+impl Resource for FluidHeatInput {
+    fn hash_bits(&self, h: &mut dyn std::hash::Hasher) {
+        h.write_u64(self.step);
+        hfdem_core::hash_f64s(h, &self.joules);
+    }
 }
 
 impl Resource for PoreFluid {
@@ -170,6 +258,22 @@ impl Resource for PoreFluid {
                 r.max_pressure_pa,
             ],
         );
+        if let Some(heat) = &self.heat {
+            hash_f64s(h, &heat.domain_heat_j);
+            hash_f64s(h, &heat.moved_heat_j);
+            let l = heat.ledger;
+            hash_f64s(
+                h,
+                &[
+                    l.initial_j,
+                    l.injected_j,
+                    l.outflow_j,
+                    l.inflow_j,
+                    l.released_j,
+                    l.added_j,
+                ],
+            );
+        }
         h.write_u64(r.step);
         h.write_u64(r.domains as u64);
         h.write_u64(r.rebuilds);

@@ -156,10 +156,16 @@ mod tests {
             let h = 7.541 * 0.6 / 2e-4;
             let beta = 2.0 * h * 2e-3 / (4.18e6 * q.abs());
             let exact = 350.0 - (350.0 - 280.0) * (-beta).exp();
-            assert!((e.outlet_kelvin - exact).abs() <= 1e-12 * exact, "q {q}: {e:?} vs {exact}");
+            assert!(
+                (e.outlet_kelvin - exact).abs() <= 1e-12 * exact,
+                "q {q}: {e:?} vs {exact}"
+            );
             let taken = 4.18e6 * q.abs() * (e.outlet_kelvin - 280.0);
             let given = e.from_i_w + e.from_j_w;
-            assert!((given - taken).abs() <= 1e-12 * taken.abs(), "q {q}: {given} vs {taken}");
+            assert!(
+                (given - taken).abs() <= 1e-12 * taken.abs(),
+                "q {q}: {given} vs {taken}"
+            );
             // the hotter wall gives more
             assert!(e.from_i_w > e.from_j_w);
         }
@@ -177,7 +183,10 @@ mod tests {
         assert!((rise / (70.0 * beta) - 1.0).abs() < 1e-6, "{rise}");
         // no flow, no exchange
         let none = exchange(&WATER, &channel(0.0), 280.0, 350.0, 350.0);
-        assert_eq!((none.from_i_w, none.from_j_w, none.outlet_kelvin), (0.0, 0.0, 280.0));
+        assert_eq!(
+            (none.from_i_w, none.from_j_w, none.outlet_kelvin),
+            (0.0, 0.0, 280.0)
+        );
     }
 
     #[test]

@@ -64,3 +64,34 @@ impl ParticleData for ThermalState {
         });
     }
 }
+
+/// Heat for the particles' reservoirs from other stages (the convective exchange with the
+/// fracture fluid, [`crate::FractureHeat`]), J per particle, accumulated since the conduction
+/// stage's last update: that stage adds it as the source `Q_v` of its next update (over the
+/// update's duration), books it in [`crate::FROM_FLUID`], and zeroes it. Per-particle data
+/// (it follows `State::retain_particles`).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct HeatSources {
+    /// Heat to add to each particle, J (negative: to take out).
+    pub joules: Vec<f64>,
+}
+
+impl Resource for HeatSources {
+    fn hash_bits(&self, h: &mut dyn std::hash::Hasher) {
+        hash_f64s(h, &self.joules);
+    }
+}
+
+impl ParticleData for HeatSources {
+    fn len(&self) -> usize {
+        self.joules.len()
+    }
+
+    fn retain(&mut self, keep: &[bool]) {
+        let mut k = 0;
+        self.joules.retain(|_| {
+            k += 1;
+            keep[k - 1]
+        });
+    }
+}

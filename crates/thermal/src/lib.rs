@@ -37,6 +37,14 @@
 //!   whose printed minus sign belongs to a tension-positive force; the sign is argued and
 //!   tested in [`expansion`]), for the temperature change since it last ran; a free specimen
 //!   then strains by `alpha dT` without bond stress and a restrained one builds `E alpha dT`.
+//! - **Convective-conductive exchange with the fracture fluid** ([`FractureHeat`], the study's
+//!   novel model, ch. 2.6, T2.42-T2.56): along every channel of the pore network that moves
+//!   fluid (`hfdem-hydro` with fluid heat on), fully developed laminar flow between isothermal
+//!   walls, `h = 7.541 k_f / (2 a)`, the outlet temperature
+//!   `T_s - T_out = (T_s - T_in) exp(-2 h L / (rho c_p |q|))`, each wall's power
+//!   `h L (T_k - mean fluid temperature)` ([`convection`]); the walls' heat goes to the particles
+//!   ([`HeatSources`], applied by the conduction stage), the fluid's gain to the domain it flows
+//!   into (two-way coupling) or nowhere (one-way: fluid held at a temperature, Fig. 4.1).
 //! - **Boundary conditions** ([`ThermalBoundary`]): insulated (the default), a held
 //!   temperature on a set of particles (a list, a region, or a band along a segment wall), a
 //!   given power into a set (W per metre of depth, shared equally: the source `Q_v`).
@@ -53,6 +61,13 @@
 //!
 //! The [`ThermalExpansion`] stage (phase Prepare) reads [`ThermalState`] and writes the radii
 //! (`Field::Kinematics`) and the bond list's normal forces.
+//!
+//! The [`FractureHeat`] stage (phase Force, after the pore-network stage and before
+//! [`Conduction`]) reads the pore network's `PoreFluid` (its fluid-heat view) and the
+//! [`ThermalState`] of the step's start, accumulates [`HeatSources`] (which [`Conduction`]
+//! takes, zeroes and books in [`FROM_FLUID`] at its next update), and writes the pore
+//! network's `FluidHeatInput` (heat for its domains, added at its next step). Its explicit bound
+//! `m c / sum h L` is reported like the conduction's; a step above it stops with a diagnostic.
 //!
 //! ## Stepping modes: which one when
 //!
@@ -88,9 +103,11 @@
 //! The scenario cases `conduction-1d` (a bonded strip against the slab's Fourier series and
 //! `erfc`, second order in the grain size) and `thermal-expansion` (free strain against
 //! `alpha dT`, the stress in a rigid box, and the temperature rise of the first bond break)
-//! run these stages (`crates/scenario/src/cases/thermal/`). Not done yet: the
-//! convective-conductive model of fluid in fractures (ch. 2.6), its cases, the benchmark row and
-//! temperatures in recordings.
+//! run these stages (`crates/scenario/src/cases/thermal/`). Not done yet: the cases of the
+//! convective model (`channel-heat`, `lauwerier`, `fracture-heat-exchange`,
+//! `hot-rock-hydrofrac`), a quasi-steady fluid temperature for thermal steps longer than the
+//! fluid's transit time (the explicit advection needs a Courant number <= 1), the benchmark
+//! row and temperatures in recordings.
 //!
 //! Parameters of the thesis (Table 3, granite at 200 C): `c_v = 1050 J/(kg K)`,
 //! `k = 3 W/(m K)`, `alpha_t = 1e-5 1/K`.
@@ -100,6 +117,7 @@ pub mod boundary;
 pub mod convection;
 pub mod data;
 pub mod expansion;
+pub mod fracture;
 pub mod pipes;
 pub mod stage;
 
@@ -109,8 +127,9 @@ pub mod stage;
 mod test_common;
 
 pub use boundary::{BoundaryKind, ParticleSet, ThermalBoundary};
-pub use data::ThermalState;
+pub use data::{HeatSources, ThermalState};
 pub use expansion::{ExpansionParams, ThermalExpansion};
+pub use fracture::{Coupling, FractureHeat, FractureHeatParams, FractureHeatReadout};
 pub use pipes::PipeList;
 pub use stage::{Conduction, ConductionParams, PipeResistance, Scheme, SpecimenArea};
 
@@ -122,3 +141,7 @@ pub const HELD: EnergyAccount = EnergyAccount::heat("thermal_held_j");
 
 /// Heat the given-flux boundaries put into the particles, J per metre of depth.
 pub const SUPPLIED: EnergyAccount = EnergyAccount::heat("thermal_flux_j");
+
+/// Heat other stages left for the particles ([`HeatSources`]: the convective exchange with the
+/// fracture fluid, [`FractureHeat`]), J per metre of depth (negative: taken out).
+pub const FROM_FLUID: EnergyAccount = EnergyAccount::heat("thermal_from_fluid_j");

@@ -27,9 +27,10 @@ use hfdem_core::{Access, DataId, DtBound, Field, Phase, Stage, StageError, State
 use hfdem_sparse::{DirectError, DirectSolver, SpdSystem};
 
 use crate::boundary::{BoundaryKind, ThermalBoundary};
+use crate::data::HeatSources;
 use crate::data::ThermalState;
 use crate::pipes::{pipe_conductance_w_k, reservoir_step_bound_s, uniform_eta_k_per_w_m, PipeList};
-use crate::{HELD, SUPPLIED};
+use crate::{FROM_FLUID, HELD, SUPPLIED};
 
 /// The volume `V` of thesis Eq. 2.39 (an area times the 1 m depth).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -166,6 +167,8 @@ pub struct Conduction {
     /// Scratch of `stable_dt` (which takes `&self`): the pipes' conductances summed per
     /// particle, W/K.
     g_sum_w_k: RefCell<Vec<f64>>,
+    /// The [`HeatSources`] taken for this update, J per particle (scratch).
+    source_j: Vec<f64>,
 }
 
 impl Conduction {
@@ -187,6 +190,7 @@ impl Conduction {
             solution: Vec::new(),
             cholesky: DirectSolver::default(),
             g_sum_w_k: RefCell::new(Vec::new()),
+            source_j: Vec::new(),
         }
     }
 
@@ -260,6 +264,8 @@ impl Stage for Conduction {
             Access::Read(Field::Contacts),
             Access::Read(Field::Bonds),
             Access::Write(Field::Data(DataId::of::<ThermalState>())),
+            // takes and zeroes the heat other stages left for the particles
+            Access::Write(Field::Data(DataId::of::<HeatSources>())),
             Access::Accumulate(Field::Ledger),
         ];
         if self.params.cracks_insulate {
@@ -377,6 +383,8 @@ impl Stage for Conduction {
         self.pending_s = 0.0;
         state.ledger.register(HELD);
         state.ledger.register(SUPPLIED);
+        state.ledger.register(FROM_FLUID);
+        self.source_j = vec![0.0; n];
         Ok(())
     }
 
@@ -428,6 +436,18 @@ impl Stage for Conduction {
         let dt = self.pending_s;
         self.pending_steps = 0;
         self.pending_s = 0.0;
+        // the heat other stages left since the last update
+        let from_fluid_j = match state.resources.get_mut::<HeatSources>() {
+            Some(s) if s.joules.len() == self.source_j.len() => {
+                self.source_j.copy_from_slice(&s.joules);
+                s.joules.fill(0.0);
+                self.source_j.iter().sum::<f64>()
+            }
+            _ => {
+                self.source_j.fill(0.0);
+                0.0
+            }
+        };
         self.pipes.gather(
             &state.contacts,
             &state.bonds,
@@ -460,14 +480,18 @@ impl Stage for Conduction {
         }
         state.ledger.add(HELD, held_j);
         state.ledger.add(SUPPLIED, supplied_j);
+        state.ledger.add(FROM_FLUID, from_fluid_j);
         Ok(())
     }
 }
 
 impl Conduction {
-    /// Given fluxes (the source `Q_v` of Eq. 2.28) into `net`, their heat over `dt` booked per
-    /// boundary; returns the heat supplied, J.
+    /// Given fluxes and the heat other stages left (the source `Q_v` of Eq. 2.28) into `net`,
+    /// their heat over `dt` booked per boundary; returns the heat the given fluxes supplied, J.
     fn add_fluxes(&mut self, net: &mut [f64], dt: f64) -> f64 {
+        for (n, &j) in net.iter_mut().zip(&self.source_j) {
+            *n += j / dt;
+        }
         let mut supplied_j = 0.0;
         for (b, bc) in self.params.boundaries.iter().enumerate() {
             if let BoundaryKind::PowerWPerM(q) = bc.kind {

@@ -118,7 +118,11 @@ proptest! {
     fn boundaries_change_the_heat_by_what_the_ledger_booked(
         n in 6usize..80,
         seed in 0u64..1_000_000,
-        power in -2.0f64..2.0,
+        // a given power drawing heat out of its three disks (the smallest hold about 200 J at
+        // 200 K) may not exceed what they hold over the run (up to 100 steps of 100 s): beyond,
+        // their temperature falls below 0 K whatever the scheme (a drawn case, -1.25 W over
+        // 6,900 s, did), which the stage rightly stops as unstable
+        power in -0.05f64..2.0,
     ) {
         let boundaries = vec![
             ThermalBoundary::held(ParticleSet::List(vec![0, 1]), 900.0),
@@ -147,7 +151,11 @@ proptest! {
     fn backward_euler_changes_the_heat_by_what_the_ledger_booked(
         n in 6usize..80,
         seed in 0u64..1_000_000,
-        power in -2.0f64..2.0,
+        // a given power drawing heat out of its three disks (the smallest hold about 200 J at
+        // 200 K) may not exceed what they hold over the run (up to 100 steps of 100 s): beyond,
+        // their temperature falls below 0 K whatever the scheme (a drawn case, -1.25 W over
+        // 6,900 s, did), which the stage rightly stops as unstable
+        power in -0.05f64..2.0,
         dt in 0.1f64..100.0,
     ) {
         let boundaries = vec![

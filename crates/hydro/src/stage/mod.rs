@@ -23,6 +23,7 @@
 //! either.
 
 mod forces;
+mod heat;
 mod pressure;
 mod topology;
 use topology::EnclosedScratch;
@@ -184,6 +185,22 @@ pub struct PoreNetwork {
     last_min_dt: f64,
     /// Networks with fewer edges run the chunked loops on the calling thread.
     parallel_min_edges: usize,
+    // the fluid's heat (`heat.rs`; empty unless `params.heat`)
+    /// Heat of each domain's fluid, J.
+    heat: Vec<f64>,
+    /// Scratch: each domain's heat per unit store at the start of a (sub-)step, J/m^3.
+    heat_density: Vec<f64>,
+    /// Scratch: each channel's volume and heat moved in a (sub-)step.
+    heat_q: Vec<f64>,
+    heat_h: Vec<f64>,
+    /// Each channel's volume and heat moved from `a` to `b` over the step.
+    chan_moved: Vec<f64>,
+    chan_heat: Vec<f64>,
+    heat_ledger: crate::FluidHeatLedger,
+    /// The largest fraction of its store a domain sent out in one (sub-)step of this step.
+    heat_courant: f64,
+    /// The hydro step whose [`crate::FluidHeatInput`] was added last.
+    heat_input_applied: Option<u64>,
 }
 
 const SIDE_NONE: u8 = 255;
@@ -320,6 +337,15 @@ impl PoreNetwork {
             direct_hold: 0,
             last_min_dt: f64::INFINITY,
             parallel_min_edges: PARALLEL_MIN_EDGES,
+            heat: Vec::new(),
+            heat_density: Vec::new(),
+            heat_q: Vec::new(),
+            heat_h: Vec::new(),
+            chan_moved: Vec::new(),
+            chan_heat: Vec::new(),
+            heat_ledger: crate::FluidHeatLedger::default(),
+            heat_courant: 0.0,
+            heat_input_applied: None,
         }
     }
 
@@ -398,6 +424,12 @@ impl PoreNetwork {
     /// Sets the fluid store of domain `d` (tests and initial conditions), m^3; the ledger's
     /// initial store follows.
     pub fn set_stored(&mut self, d: usize, stored_m3: f64) {
+        if !self.heat.is_empty() && self.stored[d] > 0.0 {
+            // the fluid keeps its temperature
+            let h = self.heat[d] * stored_m3 / self.stored[d];
+            self.heat_ledger.initial_j += h - self.heat[d];
+            self.heat[d] = h;
+        }
         self.initial_stored += stored_m3 - self.stored[d];
         self.stored[d] = stored_m3;
         self.injected_store[d] = self.injected_store[d].min(stored_m3);
@@ -448,6 +480,7 @@ impl PoreNetwork {
             .zip(&self.volume)
             .map(|(&s, &v)| pressure_of(s, v, kf))
             .collect();
+        self.heat_init();
         self.start_time_s = state.clock.time_s;
         self.started = true;
     }
@@ -494,14 +527,21 @@ impl Stage for PoreNetwork {
     }
 
     fn access(&self) -> Vec<Access> {
-        vec![
+        let mut a = vec![
             Access::Read(Field::Kinematics),
             Access::Read(Field::Contacts),
             Access::Read(Field::Bonds),
             Access::Read(Field::Cracks),
             Access::Accumulate(Field::Forces),
             Access::Write(Field::Data(DataId::of::<PoreFluid>())),
-        ]
+        ];
+        if self.params.heat.is_some() {
+            // the heat the exchange stage (listed after) left in the previous step
+            a.push(Access::ReadPrevious(Field::Data(DataId::of::<
+                crate::FluidHeatInput,
+            >())));
+        }
+        a
     }
 
     fn setup(&mut self, state: &mut State) -> Result<(), StageError> {
@@ -566,6 +606,8 @@ impl Stage for PoreNetwork {
         if !self.started {
             self.initialise(state);
         }
+        // heat left by another stage for the domains of the last step, before they renumber
+        self.apply_heat_input(state);
         if state.cracks.len() != self.seen_cracks {
             self.refresh_bond_keys(state);
         }
@@ -580,7 +622,19 @@ impl Stage for PoreNetwork {
             self.geometry(state);
         }
         let dt = state.clock.dt_s;
+        self.heat_step_start();
         let (used, substeps, n_imp, iterations) = self.advance(state, dt)?;
+        if self.params.heat.is_some() && self.heat_courant > 1.0 {
+            return Err(self.unstable(
+                state,
+                "fluid heat advection",
+                format!(
+                    "a domain sent out {:.3} times its fluid store in one step: upwind heat advection is unbounded",
+                    self.heat_courant
+                ),
+                "lower the time step (time.dt_s or the safety factor) until every domain sends out at most its store per step",
+            ));
+        }
         for d in 0..self.pressure.len() {
             let pr = self.pressure[d];
             if !pr.is_finite() || pr > 1e12 {
@@ -633,6 +687,7 @@ impl Stage for PoreNetwork {
         fluid.readout.clone_from(&self.readout);
         fluid.domain_pressure_pa.clone_from(&self.pressure);
         fluid.domain_volume_m3.clone_from(&self.volume);
+        self.publish_heat(fluid);
         Ok(())
     }
 }

@@ -25,6 +25,8 @@ impl PoreNetwork {
     /// Moves fluid along every channel with the pressures `p_flux`, and the source.
     /// The injected-fluid tracer moves upwind with the fraction each domain had at the start.
     pub(super) fn apply_fluxes(&mut self, dt: f64, q_in: f64) {
+        // the fluid's heat moves first, from the stores before this (sub-)step
+        self.advect_heat(dt, q_in);
         self.frac.clear();
         self.frac.extend(
             self.stored
@@ -305,6 +307,8 @@ impl PoreNetwork {
         if let (Some(pb), true) = (dirichlet, dir_d != NONE) {
             let d = dir_d as usize;
             let target = self.volume[d] * (1.0 + pb / kf);
+            let before = self.stored[d];
+            self.heat_dirichlet(d, target - before, before);
             self.injected += target - self.stored[d];
             self.stored[d] = target;
             self.injected_store[d] = target;

@@ -597,17 +597,25 @@ impl PoreNetwork {
         let groups = nold + nnew;
         let mut s_old = vec![0.0f64; groups];
         let mut i_old = vec![0.0f64; groups];
+        let with_heat = !self.heat.is_empty();
+        let mut h_old = vec![0.0f64; if with_heat { groups } else { 0 }];
         let mut v_new = vec![0.0f64; groups];
         let mut last_new = vec![NONE; groups];
         for od in 0..nold as u32 {
             if opened[od as usize] {
                 self.released += self.stored[od as usize];
                 self.released_injected += self.injected_store[od as usize];
+                if with_heat {
+                    self.heat_ledger.released_j += self.heat[od as usize];
+                }
                 continue;
             }
             let r = find(&mut parent, od) as usize;
             s_old[r] += self.stored[od as usize];
             i_old[r] += self.injected_store[od as usize];
+            if with_heat {
+                h_old[r] += self.heat[od as usize];
+            }
         }
         for d in 0..nnew as u32 {
             let r = find(&mut parent, nold as u32 + d) as usize;
@@ -617,6 +625,8 @@ impl PoreNetwork {
         let mut stored = vec![0.0f64; nnew];
         let mut injected = vec![0.0f64; nnew];
         let mut given = vec![0.0f64; groups];
+        let mut heat = vec![0.0f64; if with_heat { nnew } else { 0 }];
+        let mut heat_given = vec![0.0f64; if with_heat { groups } else { 0 }];
         for d in 0..nnew as u32 {
             let r = find(&mut parent, nold as u32 + d) as usize;
             let share = self.volume[d as usize] / v_new[r];
@@ -628,12 +638,29 @@ impl PoreNetwork {
                 stored[d as usize] = s;
                 given[r] += s;
             }
+            if with_heat {
+                // like the store: shared by volume, the last new domain of the group takes the
+                // remainder, so the heat is kept to rounding
+                if last_new[r] == d {
+                    heat[d as usize] = h_old[r] - heat_given[r];
+                } else {
+                    let h = h_old[r] * share;
+                    heat[d as usize] = h;
+                    heat_given[r] += h;
+                }
+            }
         }
         for r in 0..groups {
             if parent[r] == r as u32 && last_new[r] == NONE && s_old[r] != 0.0 {
                 self.released += s_old[r];
                 self.released_injected += i_old[r];
             }
+            if with_heat && parent[r] == r as u32 && last_new[r] == NONE {
+                self.heat_ledger.released_j += h_old[r];
+            }
+        }
+        if with_heat {
+            self.heat = heat;
         }
         // the borehole: the largest new domain of its group
         if self.borehole != NONE && opened[self.borehole as usize] {
