@@ -141,3 +141,33 @@ fn thermal_expansion_reduced_passes_and_breaks_on_any_thread_count() {
     let rise = metric(&two, "first break: temperature rise");
     assert!(rise > 100.0 && rise < 1000.0, "first break at {rise} K");
 }
+
+#[test]
+fn channel_heat_matches_the_exponential_on_any_thread_count() {
+    let l = load("channel-heat", &[]);
+    let (one, two) = (run_with_threads(&l, 1), run_with_threads(&l, 2));
+    assert_eq!(
+        one.fingerprint, two.fingerprint,
+        "bits differ between 1 and 2 threads"
+    );
+    assert_eq!(two.verdict(), Verdict::Pass, "{}", two.table());
+    // the fully developed regime's limit: the entrance length about the channel length
+    let ratio = metric(&two, "thermal entrance length");
+    assert!(ratio > 0.5 && ratio < 2.0, "{ratio}");
+}
+
+#[test]
+fn channel_heat_without_a_fixed_step_or_with_too_long_a_step_is_refused() {
+    let path = scenarios().join("channel-heat.ron");
+    let e = hfdem::scenario::load(&path, &["time.dt_s=None".to_string()]).expect_err("no dt");
+    assert_eq!(e.exit_code(), 2);
+    assert!(e.to_string().contains("time.dt_s"), "{e}");
+    // 2 s steps: the pores would send out 7 times their store per step
+    let l = load("channel-heat", &["time.dt_s=2.0"]);
+    let err = hfdem::scenario::run(&l, &mut |_| {}).expect_err("unbounded advection");
+    let msg = err.to_string();
+    assert!(
+        msg.contains("heat advection") || msg.contains("fracture-heat"),
+        "{msg}"
+    );
+}

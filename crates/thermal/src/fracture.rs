@@ -96,6 +96,11 @@ pub struct FractureHeat {
     wall_hl: Vec<f64>,
     /// Heat for each particle this step, J (scratch, added to [`HeatSources`]).
     wall_j: Vec<f64>,
+    /// Kahan compensations of the readout's `to_fluid_j` and `to_outflow_j`.
+    comp: [f64; 2],
+    /// Heat the fluid gained in each channel in the last step, J (the pore network's channel
+    /// numbering of that step).
+    channel_gain_j: Vec<f64>,
 }
 
 impl FractureHeat {
@@ -107,7 +112,16 @@ impl FractureHeat {
             domain_j: Vec::new(),
             wall_hl: Vec::new(),
             wall_j: Vec::new(),
+            comp: [0.0; 2],
+            channel_gain_j: Vec::new(),
         }
+    }
+
+    /// Heat the fluid gained in each channel in the last step, J per metre of depth
+    /// (negative: it heated the walls), in the pore network's channel numbering of that step
+    /// (`FluidHeatView`'s).
+    pub fn channel_gain_j(&self) -> &[f64] {
+        &self.channel_gain_j
     }
 
     /// What the stage has measured so far.
@@ -175,6 +189,7 @@ impl Stage for FractureHeat {
         }
         self.wall_hl = vec![0.0; n];
         self.readout = FractureHeatReadout::default();
+        self.comp = [0.0; 2];
         Ok(())
     }
 
@@ -229,6 +244,8 @@ impl Stage for FractureHeat {
         self.wall_j.clear();
         self.wall_j.resize(n, 0.0);
         let mut r = self.readout;
+        self.channel_gain_j.clear();
+        self.channel_gain_j.resize(v.moved_m3.len(), 0.0);
         for e in 0..v.moved_m3.len() {
             let moved = v.moved_m3[e];
             if moved == 0.0 || dt <= 0.0 {
@@ -252,7 +269,8 @@ impl Stage for FractureHeat {
             self.wall_j[i] -= qi;
             self.wall_j[j] -= qj;
             let gain = qi + qj;
-            r.to_fluid_j += gain;
+            self.channel_gain_j[e] = gain;
+            kahan_add(&mut r.to_fluid_j, &mut self.comp[0], gain);
             if let Coupling::TwoWay = p.coupling {
                 // into the domain the fluid flows into, or out with a drained edge's outflow
                 let down = if moved > 0.0 {
@@ -261,7 +279,7 @@ impl Stage for FractureHeat {
                     v.domain_a[e]
                 };
                 if down == u32::MAX {
-                    r.to_outflow_j += gain;
+                    kahan_add(&mut r.to_outflow_j, &mut self.comp[1], gain);
                 } else {
                     self.domain_j[down as usize] += gain;
                 }
@@ -315,4 +333,12 @@ impl Stage for FractureHeat {
         input.joules.clone_from(&self.domain_j);
         Ok(())
     }
+}
+
+/// `sum += x` with Kahan compensation `comp` (the readout's totals add many small amounts).
+fn kahan_add(sum: &mut f64, comp: &mut f64, x: f64) {
+    let y = x - *comp;
+    let t = *sum + y;
+    *comp = (t - *sum) - y;
+    *sum = t;
 }

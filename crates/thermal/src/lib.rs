@@ -101,13 +101,14 @@
 //! ## Cases and what is not done yet (issue 19)
 //!
 //! The scenario cases `conduction-1d` (a bonded strip against the slab's Fourier series and
-//! `erfc`, second order in the grain size) and `thermal-expansion` (free strain against
+//! `erfc`, second order in the grain size), `thermal-expansion` (free strain against
 //! `alpha dT`, the stress in a rigid box, and the temperature rise of the first bond break)
-//! run these stages (`crates/scenario/src/cases/thermal/`). Not done yet: the cases of the
-//! convective model (`channel-heat`, `lauwerier`, `fracture-heat-exchange`,
-//! `hot-rock-hydrofrac`), a quasi-steady fluid temperature for thermal steps longer than the
-//! fluid's transit time (the explicit advection needs a Courant number <= 1), the benchmark
-//! row and temperatures in recordings.
+//! and `channel-heat` (fluid along a chain of channels between isothermal walls against the
+//! exponential of T2.45, to 2e-11) run these stages (`crates/scenario/src/cases/thermal/`). Not
+//! done yet: the cases `lauwerier`, `fracture-heat-exchange` and `hot-rock-hydrofrac`, a
+//! quasi-steady fluid temperature for thermal steps longer than the fluid's transit time (the
+//! explicit advection needs a Courant number <= 1), the benchmark row and temperatures in
+//! recordings.
 //!
 //! Parameters of the thesis (Table 3, granite at 200 C): `c_v = 1050 J/(kg K)`,
 //! `k = 3 W/(m K)`, `alpha_t = 1e-5 1/K`.

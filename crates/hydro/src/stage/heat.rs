@@ -143,10 +143,19 @@ impl PoreNetwork {
             let e = e as usize;
             if let Boundary::Drained { .. } = bounds.side(self.chan_side[e]) {
                 let moved = self.heat_h[e];
+                // compensated: a run adds many small amounts to a large total
                 if moved > 0.0 {
-                    self.heat_ledger.outflow_j += moved;
+                    kahan_add(
+                        &mut self.heat_ledger.outflow_j,
+                        &mut self.heat_comp[0],
+                        moved,
+                    );
                 } else {
-                    self.heat_ledger.inflow_j -= moved;
+                    kahan_add(
+                        &mut self.heat_ledger.inflow_j,
+                        &mut self.heat_comp[1],
+                        -moved,
+                    );
                 }
             }
         }
@@ -157,7 +166,7 @@ impl PoreNetwork {
             } else {
                 self.heat_ledger.released_j += dh;
             }
-            self.heat_ledger.injected_j += dh;
+            kahan_add(&mut self.heat_ledger.injected_j, &mut self.heat_comp[2], dh);
         }
     }
 

@@ -197,6 +197,8 @@ pub struct PoreNetwork {
     chan_moved: Vec<f64>,
     chan_heat: Vec<f64>,
     heat_ledger: crate::FluidHeatLedger,
+    /// Kahan compensations of the ledger's outflow, inflow and injected heat.
+    heat_comp: [f64; 3],
     /// The largest fraction of its store a domain sent out in one (sub-)step of this step.
     heat_courant: f64,
     /// The hydro step whose [`crate::FluidHeatInput`] was added last.
@@ -344,6 +346,7 @@ impl PoreNetwork {
             chan_moved: Vec::new(),
             chan_heat: Vec::new(),
             heat_ledger: crate::FluidHeatLedger::default(),
+            heat_comp: [0.0; 3],
             heat_courant: 0.0,
             heat_input_applied: None,
         }

@@ -158,6 +158,9 @@ cases! {
     /// A bonded specimen heated free and in a rigid box: strain against alpha dT, stress
     /// against the walls closing by alpha dT, and the rise at which the first bond breaks.
     ThermalExpansion => thermal::expansion::ThermalExpansion,
+    /// Fluid along a chain of channels between isothermal walls: the exponential outlet
+    /// temperature of the convective model (T2.45).
+    ChannelHeat => thermal::channel_heat::ChannelHeat,
 }
 
 /// What a case gets from the runner besides its scenario: progress reporting, the recorder and

@@ -1,8 +1,10 @@
-//! The thermal cases (`conduction-1d`, `thermal-expansion`): the heat conduction and thermal
-//! expansion stages of `hfdem-thermal` on bonded specimens, against closed forms. What they
+//! The thermal cases (`conduction-1d`, `thermal-expansion`, `channel-heat`): the heat
+//! conduction, thermal expansion and fracture-fluid exchange stages of `hfdem-thermal` on bonded
+//! specimens, against closed forms. What they
 //! share: the bonded hexagonal strip, the pipe resistance from a conductivity on that lattice,
 //! the checks of the thermal material block.
 
+pub mod channel_heat;
 pub mod conduction_1d;
 pub mod expansion;
 
