@@ -171,3 +171,37 @@ fn channel_heat_without_a_fixed_step_or_with_too_long_a_step_is_refused() {
         "{msg}"
     );
 }
+
+#[test]
+fn lauwerier_departure_falls_with_the_grain_size_on_any_thread_count() {
+    // the case's 200 x 139 mm block of 4 and 2 mm grains (its convergence ladder's first two
+    // levels; the full case's 1 mm grains, 2.98 % and 2.52 %, run in `cargo xtask run`)
+    let level = |r: &str, columns: &str, rows: &str, dt: &str| {
+        vec![
+            format!("setup.radius_m={r}"),
+            format!("setup.columns={columns}"),
+            format!("setup.rows_each_side={rows}"),
+            format!("time.dt_s={dt}"),
+            "setup.half_flow_comparison=false".to_string(),
+        ]
+    };
+    let coarse = level("4e-3", "25", "10", "0.32");
+    let fine = level("2e-3", "50", "20", "0.08");
+    let c = run_with_threads(&load("lauwerier", &str_refs(&coarse)), 2);
+    let l = load("lauwerier", &str_refs(&fine));
+    let (one, two) = (run_with_threads(&l, 1), run_with_threads(&l, 2));
+    assert_eq!(
+        one.fingerprint, two.fingerprint,
+        "bits differ between 1 and 2 threads"
+    );
+    for t in ["120", "240"] {
+        let name = format!("largest |theta - theta_Lauwerier| along the fracture at t = {t} s");
+        let (e4, e2) = (metric(&c, &name), metric(&two, &name));
+        // measured 15.8 -> 5.88 % and 11.5 -> 4.54 %: about first order in R or better
+        assert!(e4 / e2 > 1.8 && e2 < 0.07, "t = {t} s: {e4} -> {e2}");
+    }
+}
+
+fn str_refs(v: &[String]) -> Vec<&str> {
+    v.iter().map(String::as_str).collect()
+}

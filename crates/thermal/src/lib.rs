@@ -103,9 +103,11 @@
 //! The scenario cases `conduction-1d` (a bonded strip against the slab's Fourier series and
 //! `erfc`, second order in the grain size), `thermal-expansion` (free strain against
 //! `alpha dT`, the stress in a rigid box, and the temperature rise of the first bond break)
-//! and `channel-heat` (fluid along a chain of channels between isothermal walls against the
-//! exponential of T2.45, to 2e-11) run these stages (`crates/scenario/src/cases/thermal/`). Not
-//! done yet: the cases `lauwerier`, `fracture-heat-exchange` and `hot-rock-hydrofrac`, a
+//! `channel-heat` (fluid along a chain of channels between isothermal walls against the
+//! exponential of T2.45, to 2e-11) and `lauwerier` (cold fluid into a fracture between hot
+//! rock, within 3 % of Lauwerier 1955 at 1 mm grains) run these stages
+//! (`crates/scenario/src/cases/thermal/`). Not done yet: the cases `fracture-heat-exchange`
+//! and `hot-rock-hydrofrac`, a
 //! quasi-steady fluid temperature for thermal steps longer than the fluid's transit time (the
 //! explicit advection needs a Courant number <= 1), the benchmark row and temperatures in
 //! recordings.

@@ -161,6 +161,9 @@ cases! {
     /// Fluid along a chain of channels between isothermal walls: the exponential outlet
     /// temperature of the convective model (T2.45).
     ChannelHeat => thermal::channel_heat::ChannelHeat,
+    /// Cold fluid injected into a fracture between hot rock blocks: the fluid temperature along
+    /// it against Lauwerier (1955).
+    Lauwerier => thermal::lauwerier::Lauwerier,
 }
 
 /// What a case gets from the runner besides its scenario: progress reporting, the recorder and

@@ -66,6 +66,34 @@ impl Default for ChannelFluid {
     }
 }
 
+/// Checks a [`ChannelFluid`] at `path`.
+pub(crate) fn fluid_checks(c: &mut Check, path: &str, f: &ChannelFluid) {
+    c.range(
+        &format!("{path}.viscosity_pa_s"),
+        f.viscosity_pa_s,
+        (1e-6..=10.0).contains(&f.viscosity_pa_s),
+        "in [1e-6, 10] Pa s",
+    );
+    c.range(
+        &format!("{path}.density_kg_m3"),
+        f.density_kg_m3,
+        f.density_kg_m3 > 0.0 && f.density_kg_m3 <= 1e5,
+        "in (0, 1e5] kg/m^3",
+    );
+    c.range(
+        &format!("{path}.specific_heat_j_kg_k"),
+        f.specific_heat_j_kg_k,
+        f.specific_heat_j_kg_k > 0.0 && f.specific_heat_j_kg_k <= 1e5,
+        "in (0, 1e5] J/(kg K)",
+    );
+    c.range(
+        &format!("{path}.conductivity_w_m_k"),
+        f.conductivity_w_m_k,
+        (1e-3..=1e3).contains(&f.conductivity_w_m_k),
+        "in [1e-3, 1e3] W/(m K)",
+    );
+}
+
 /// `channel-heat` parameters.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -114,31 +142,7 @@ impl Case for ChannelHeat {
             self.aperture_m > 0.0 && self.aperture_m <= 1e-3,
             "in (0, 1e-3] m",
         );
-        let f = &self.fluid;
-        c.range(
-            "setup.fluid.viscosity_pa_s",
-            f.viscosity_pa_s,
-            (1e-6..=10.0).contains(&f.viscosity_pa_s),
-            "in [1e-6, 10] Pa s",
-        );
-        c.range(
-            "setup.fluid.density_kg_m3",
-            f.density_kg_m3,
-            f.density_kg_m3 > 0.0 && f.density_kg_m3 <= 1e5,
-            "in (0, 1e5] kg/m^3",
-        );
-        c.range(
-            "setup.fluid.specific_heat_j_kg_k",
-            f.specific_heat_j_kg_k,
-            f.specific_heat_j_kg_k > 0.0 && f.specific_heat_j_kg_k <= 1e5,
-            "in (0, 1e5] J/(kg K)",
-        );
-        c.range(
-            "setup.fluid.conductivity_w_m_k",
-            f.conductivity_w_m_k,
-            (1e-3..=1e3).contains(&f.conductivity_w_m_k),
-            "in [1e-3, 1e3] W/(m K)",
-        );
+        fluid_checks(c, "setup.fluid", &self.fluid);
         c.range(
             "setup.inlet_pressure_pa",
             self.inlet_pressure_pa,

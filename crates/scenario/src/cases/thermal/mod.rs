@@ -1,4 +1,4 @@
-//! The thermal cases (`conduction-1d`, `thermal-expansion`, `channel-heat`): the heat
+//! The thermal cases (`conduction-1d`, `thermal-expansion`, `channel-heat`, `lauwerier`): the heat
 //! conduction, thermal expansion and fracture-fluid exchange stages of `hfdem-thermal` on bonded
 //! specimens, against closed forms. What they
 //! share: the bonded hexagonal strip, the pipe resistance from a conductivity on that lattice,
@@ -7,6 +7,7 @@
 pub mod channel_heat;
 pub mod conduction_1d;
 pub mod expansion;
+pub mod lauwerier;
 
 use crate::format::{Check, TopLevel};
 use hfdem_bonds::specimen::HexBlock;
