@@ -34,6 +34,7 @@ fn every_stage() -> Vec<Box<dyn Stage>> {
                 initial_kelvin: 293.15,
                 injection_kelvin: 293.15,
                 drained_inflow_kelvin: 293.15,
+                advect: true,
             }),
             ..HydroParams::new(FluidParams::default())
         })),

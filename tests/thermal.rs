@@ -205,3 +205,16 @@ fn lauwerier_departure_falls_with_the_grain_size_on_any_thread_count() {
 fn str_refs(v: &[String]) -> Vec<&str> {
     v.iter().map(String::as_str).collect()
 }
+
+#[test]
+fn channel_heat_quasi_steady_takes_long_steps_and_gives_the_same_exponential() {
+    // 2 s steps: 7 times a pore's transit, which the two-way coupling refuses (above)
+    let s = run_with_threads(
+        &load(
+            "channel-heat",
+            &["setup.quasi_steady=true", "time.dt_s=2.0", "setup.steps=20"],
+        ),
+        2,
+    );
+    assert_eq!(s.verdict(), Verdict::Pass, "{}", s.table());
+}

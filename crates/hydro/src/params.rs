@@ -253,6 +253,11 @@ pub struct FluidHeat {
     pub injection_kelvin: f64,
     /// Temperature of the fluid that enters through a drained edge, K. Valid: (0, 1e4].
     pub drained_inflow_kelvin: f64,
+    /// Whether the stage moves the heat with the fluid (`true`). `false`: it only publishes the
+    /// channels' flows ([`crate::FluidHeatView`]) for an exchange that solves the fluid's
+    /// temperatures itself (`hfdem-thermal`'s quasi-steady coupling); the domains' heat then
+    /// stays as it started, and no Courant number limits the step.
+    pub advect: bool,
 }
 
 impl HydroParams {

@@ -50,6 +50,16 @@ pub enum Coupling {
         /// The fluid's temperature, K (> 0).
         fluid_kelvin: f64,
     },
+    /// The fluid stores no heat: each step its temperatures are the steady solution of the
+    /// advection at this step's flows and wall temperatures (domains mix their inflows, each
+    /// channel's exchange warms or cools its fluid on the way), the pore network's own heat
+    /// tracer unused. For thermal steps far longer than the fluid's transit time (the study's
+    /// ch. 4.2 block runs to a steady state over ~1e6 s), where the two-way coupling's explicit
+    /// advection would need steps below the transit time of a pore. No borehole yet.
+    QuasiSteady {
+        /// Temperature of the fluid entering through drained edges, K (> 0).
+        inflow_kelvin: f64,
+    },
 }
 
 /// Parameters of [`FractureHeat`].
@@ -101,6 +111,25 @@ pub struct FractureHeat {
     /// Heat the fluid gained in each channel in the last step, J (the pore network's channel
     /// numbering of that step).
     channel_gain_j: Vec<f64>,
+    /// Quasi-steady coupling: each domain's fluid temperature of the last step, K (NaN where no
+    /// fluid came in), and the scratch of the march.
+    steady_kelvin: Vec<f64>,
+    march: March,
+    pressure_scratch: Vec<f64>,
+}
+
+/// Scratch of the quasi-steady march (kept between steps).
+#[derive(Debug, Clone, Default)]
+struct March {
+    /// Domains by decreasing pressure.
+    order: Vec<u32>,
+    /// Per domain: the channels it feeds (compressed rows).
+    start: Vec<u32>,
+    out: Vec<u32>,
+    /// Per domain: heat and volume flowing in this step, J and m^3.
+    in_heat: Vec<f64>,
+    in_volume: Vec<f64>,
+    fill: Vec<u32>,
 }
 
 impl FractureHeat {
@@ -114,7 +143,162 @@ impl FractureHeat {
             wall_j: Vec::new(),
             comp: [0.0; 2],
             channel_gain_j: Vec::new(),
+            steady_kelvin: Vec::new(),
+            march: March::default(),
+            pressure_scratch: Vec::new(),
         }
+    }
+
+    /// Quasi-steady coupling: each domain's fluid temperature in the last step, K (NaN where no
+    /// fluid came in), in the pore network's domain numbering of that step.
+    pub fn steady_kelvin(&self) -> &[f64] {
+        &self.steady_kelvin
+    }
+
+    /// The exchange of channel `e` with the fluid entering at `inlet` K: the walls' heat into
+    /// `wall_j`, their `h L` into `wall_hl`, the gain into `channel_gain_j` and the readout;
+    /// returns the fluid's gain, J.
+    #[allow(clippy::too_many_arguments)]
+    fn channel(
+        &mut self,
+        e: usize,
+        v: &FluidHeatView,
+        kelvin: &[f64],
+        fluid: &FluidThermal,
+        dt: f64,
+        inlet: f64,
+        r: &mut FractureHeatReadout,
+    ) -> f64 {
+        let ch = ChannelFlow {
+            aperture_m: v.aperture_m[e],
+            length_m: v.length_m[e],
+            flow_m3_s: v.moved_m3[e] / dt,
+        };
+        if !(ch.aperture_m > 0.0) {
+            return 0.0;
+        }
+        let p = &self.params;
+        let (i, j) = (v.wall_i[e] as usize, v.wall_j[e] as usize);
+        let x = exchange(fluid, &ch, inlet, kelvin[i], kelvin[j]);
+        let (qi, qj) = (x.from_i_w * dt, x.from_j_w * dt);
+        self.wall_j[i] -= qi;
+        self.wall_j[j] -= qj;
+        let gain = qi + qj;
+        self.channel_gain_j[e] = gain;
+        kahan_add(&mut r.to_fluid_j, &mut self.comp[0], gain);
+        let hl = heat_transfer_coefficient_w_m2_k(fluid, ch.aperture_m) * ch.length_m;
+        self.wall_hl[i] += hl;
+        self.wall_hl[j] += hl;
+        let (re, pr) = reynolds_prandtl(fluid, &ch, p.fluid_density_kg_m3, p.fluid_viscosity_pa_s);
+        r.max_reynolds = r.max_reynolds.max(re);
+        r.max_entrance_ratio = r
+            .max_entrance_ratio
+            .max(entrance_length_m(re, pr, ch.aperture_m) / ch.length_m);
+        if re > LAMINAR_REYNOLDS_LIMIT {
+            r.turbulent_channel_steps += 1;
+        }
+        gain
+    }
+
+    /// The quasi-steady fluid temperatures: the domains in decreasing pressure (every flow runs
+    /// from a higher to a lower pressure, so a domain's inflows are known when it is reached);
+    /// each mixes what flows in, and each channel it feeds warms or cools that fluid by the
+    /// exchange on its way to the next domain (or out of a drained edge). Fluid entering from a
+    /// drained edge comes in at `inflow_kelvin`. The fluid stores no heat.
+    #[allow(clippy::too_many_arguments)]
+    fn march(
+        &mut self,
+        v: &FluidHeatView,
+        pressure: &[f64],
+        kelvin: &[f64],
+        fluid: &FluidThermal,
+        dt: f64,
+        inflow_kelvin: f64,
+        r: &mut FractureHeatReadout,
+    ) {
+        let nd = v.domain_heat_j.len();
+        let rc = v.heat_capacity_j_m3_k;
+        let mut m = std::mem::take(&mut self.march);
+        m.order.clear();
+        m.order.extend(0..nd as u32);
+        m.order.sort_by(|&a, &b| {
+            pressure[b as usize]
+                .total_cmp(&pressure[a as usize])
+                .then(a.cmp(&b))
+        });
+        // the channels each domain feeds
+        m.start.clear();
+        m.start.resize(nd + 1, 0);
+        let up_of = |e: usize| -> u32 {
+            if v.moved_m3[e] > 0.0 {
+                v.domain_a[e]
+            } else if v.moved_m3[e] < 0.0 {
+                v.domain_b[e]
+            } else {
+                u32::MAX
+            }
+        };
+        for e in 0..v.moved_m3.len() {
+            let u = up_of(e);
+            if u != u32::MAX {
+                m.start[u as usize + 1] += 1;
+            }
+        }
+        for d in 0..nd {
+            m.start[d + 1] += m.start[d];
+        }
+        m.out.clear();
+        m.out.resize(m.start[nd] as usize, 0);
+        m.fill.clear();
+        m.fill.extend_from_slice(&m.start[..nd]);
+        for e in 0..v.moved_m3.len() {
+            let u = up_of(e);
+            if u != u32::MAX {
+                m.out[m.fill[u as usize] as usize] = e as u32;
+                m.fill[u as usize] += 1;
+            }
+        }
+        m.in_heat.clear();
+        m.in_heat.resize(nd, 0.0);
+        m.in_volume.clear();
+        m.in_volume.resize(nd, 0.0);
+        // what comes in from the drained edges
+        for e in 0..v.moved_m3.len() {
+            if v.domain_b[e] == u32::MAX && v.moved_m3[e] < 0.0 {
+                let vol = -v.moved_m3[e];
+                let gain = self.channel(e, v, kelvin, fluid, dt, inflow_kelvin, r);
+                let d = v.domain_a[e] as usize;
+                m.in_heat[d] += rc * vol * inflow_kelvin + gain;
+                m.in_volume[d] += vol;
+            }
+        }
+        self.steady_kelvin.clear();
+        self.steady_kelvin.resize(nd, f64::NAN);
+        for k in 0..nd {
+            let d = m.order[k] as usize;
+            if m.in_volume[d] <= 0.0 {
+                continue;
+            }
+            let t = m.in_heat[d] / (rc * m.in_volume[d]);
+            self.steady_kelvin[d] = t;
+            for q in m.start[d] as usize..m.start[d + 1] as usize {
+                let e = m.out[q] as usize;
+                let vol = v.moved_m3[e].abs();
+                let gain = self.channel(e, v, kelvin, fluid, dt, t, r);
+                let down = if v.moved_m3[e] > 0.0 {
+                    v.domain_b[e]
+                } else {
+                    v.domain_a[e]
+                };
+                if down == u32::MAX {
+                    kahan_add(&mut r.to_outflow_j, &mut self.comp[1], gain);
+                } else {
+                    m.in_heat[down as usize] += rc * vol * t + gain;
+                    m.in_volume[down as usize] += vol;
+                }
+            }
+        }
+        self.march = m;
     }
 
     /// Heat the fluid gained in each channel in the last step, J per metre of depth
@@ -174,10 +358,17 @@ impl Stage for FractureHeat {
                 )));
             }
         }
-        if let Coupling::OneWay { fluid_kelvin } = p.coupling {
-            if !(fluid_kelvin > 0.0 && fluid_kelvin.is_finite()) {
+        let held = match p.coupling {
+            Coupling::OneWay { fluid_kelvin } => Some(("OneWay fluid_kelvin", fluid_kelvin)),
+            Coupling::QuasiSteady { inflow_kelvin } => {
+                Some(("QuasiSteady inflow_kelvin", inflow_kelvin))
+            }
+            Coupling::TwoWay => None,
+        };
+        if let Some((name, t)) = held {
+            if !(t > 0.0 && t.is_finite()) {
                 return Err(Self::setup_error(format!(
-                    "coupling OneWay fluid_kelvin = {fluid_kelvin}, valid range > 0 K"
+                    "coupling {name} = {t}, valid range > 0 K"
                 )));
             }
         }
@@ -225,12 +416,17 @@ impl Stage for FractureHeat {
             ));
         };
         let (hydro_step, v): (u64, &FluidHeatView) = view;
+        let fl = state.resources.get::<PoreFluid>().expect("checked above");
+        let readout_has_borehole = fl.readout.borehole_pressure_pa.is_some();
+        let pressures = std::mem::take(&mut self.pressure_scratch);
+        let mut pressures = pressures;
+        pressures.clone_from(&fl.domain_pressure_pa);
         let Some(th) = state.resources.get::<ThermalState>() else {
             return Err(Self::setup_error(
                 "no ThermalState: list the Conduction stage (or insert the temperatures)".into(),
             ));
         };
-        let p = &self.params;
+        let p = self.params;
         let fluid = FluidThermal {
             conductivity_w_m_k: p.fluid_conductivity_w_m_k,
             heat_capacity_j_m3_k: v.heat_capacity_j_m3_k,
@@ -246,57 +442,48 @@ impl Stage for FractureHeat {
         let mut r = self.readout;
         self.channel_gain_j.clear();
         self.channel_gain_j.resize(v.moved_m3.len(), 0.0);
-        for e in 0..v.moved_m3.len() {
-            let moved = v.moved_m3[e];
-            if moved == 0.0 || dt <= 0.0 {
-                continue;
-            }
-            let ch = ChannelFlow {
-                aperture_m: v.aperture_m[e],
-                length_m: v.length_m[e],
-                flow_m3_s: moved / dt,
-            };
-            if !(ch.aperture_m > 0.0) {
-                continue;
-            }
-            let inlet = match p.coupling {
-                Coupling::TwoWay => v.moved_heat_j[e] / (v.heat_capacity_j_m3_k * moved),
-                Coupling::OneWay { fluid_kelvin } => fluid_kelvin,
-            };
-            let (i, j) = (v.wall_i[e] as usize, v.wall_j[e] as usize);
-            let x = exchange(&fluid, &ch, inlet, th.kelvin[i], th.kelvin[j]);
-            let (qi, qj) = (x.from_i_w * dt, x.from_j_w * dt);
-            self.wall_j[i] -= qi;
-            self.wall_j[j] -= qj;
-            let gain = qi + qj;
-            self.channel_gain_j[e] = gain;
-            kahan_add(&mut r.to_fluid_j, &mut self.comp[0], gain);
-            if let Coupling::TwoWay = p.coupling {
-                // into the domain the fluid flows into, or out with a drained edge's outflow
-                let down = if moved > 0.0 {
-                    v.domain_b[e]
-                } else {
-                    v.domain_a[e]
-                };
-                if down == u32::MAX {
-                    kahan_add(&mut r.to_outflow_j, &mut self.comp[1], gain);
-                } else {
-                    self.domain_j[down as usize] += gain;
+        if dt > 0.0 {
+            match p.coupling {
+                Coupling::TwoWay | Coupling::OneWay { .. } => {
+                    for e in 0..v.moved_m3.len() {
+                        let moved = v.moved_m3[e];
+                        if moved == 0.0 {
+                            continue;
+                        }
+                        let inlet = match p.coupling {
+                            Coupling::OneWay { fluid_kelvin } => fluid_kelvin,
+                            _ => v.moved_heat_j[e] / (v.heat_capacity_j_m3_k * moved),
+                        };
+                        let gain = self.channel(e, v, &th.kelvin, &fluid, dt, inlet, &mut r);
+                        if let Coupling::TwoWay = p.coupling {
+                            // into the domain the fluid flows into, or out with a drained
+                            // edge's outflow
+                            let down = if moved > 0.0 {
+                                v.domain_b[e]
+                            } else {
+                                v.domain_a[e]
+                            };
+                            if down == u32::MAX {
+                                kahan_add(&mut r.to_outflow_j, &mut self.comp[1], gain);
+                            } else {
+                                self.domain_j[down as usize] += gain;
+                            }
+                        }
+                    }
+                }
+                Coupling::QuasiSteady { inflow_kelvin } => {
+                    if readout_has_borehole {
+                        return Err(Self::setup_error(
+                            "the QuasiSteady coupling takes no borehole yet (its injection would \
+                             need the step's injected volume): use TwoWay"
+                                .into(),
+                        ));
+                    }
+                    self.march(v, &pressures, &th.kelvin, &fluid, dt, inflow_kelvin, &mut r);
                 }
             }
-            let hl = heat_transfer_coefficient_w_m2_k(&fluid, ch.aperture_m) * ch.length_m;
-            self.wall_hl[i] += hl;
-            self.wall_hl[j] += hl;
-            let (re, pr) =
-                reynolds_prandtl(&fluid, &ch, p.fluid_density_kg_m3, p.fluid_viscosity_pa_s);
-            r.max_reynolds = r.max_reynolds.max(re);
-            r.max_entrance_ratio = r
-                .max_entrance_ratio
-                .max(entrance_length_m(re, pr, ch.aperture_m) / ch.length_m);
-            if re > LAMINAR_REYNOLDS_LIMIT {
-                r.turbulent_channel_steps += 1;
-            }
         }
+        self.pressure_scratch = pressures;
         r.steps += 1;
         self.readout = r;
         // the explicit exchange is stable while dt <= m c / sum h L at every wall
@@ -313,7 +500,8 @@ impl Stage for FractureHeat {
                         "the step {dt:e} s exceeds m c / sum h L = {:e} s of its channels' fluid film",
                         mc / hl
                     ),
-                    advice: "lower the time step (the stage reports this bound once the fluid                              flows; a fixed step must stay below it)"
+                    advice: "lower the time step (the stage reports this bound once the fluid \
+                             flows; a fixed step must stay below it)"
                         .into(),
                 });
             }

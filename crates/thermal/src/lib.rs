@@ -44,7 +44,10 @@
 //!   `T_s - T_out = (T_s - T_in) exp(-2 h L / (rho c_p |q|))`, each wall's power
 //!   `h L (T_k - mean fluid temperature)` ([`convection`]); the walls' heat goes to the particles
 //!   ([`HeatSources`], applied by the conduction stage), the fluid's gain to the domain it flows
-//!   into (two-way coupling) or nowhere (one-way: fluid held at a temperature, Fig. 4.1).
+//!   into (two-way coupling) or nowhere (one-way: fluid held at a temperature, Fig. 4.1); or,
+//!   for thermal steps far longer than the fluid's transit time, the fluid's steady
+//!   temperatures solved each step by a march through the domains in decreasing pressure
+//!   (quasi-steady coupling: the fluid stores no heat).
 //! - **Boundary conditions** ([`ThermalBoundary`]): insulated (the default), a held
 //!   temperature on a set of particles (a list, a region, or a band along a segment wall), a
 //!   given power into a set (W per metre of depth, shared equally: the source `Q_v`).
@@ -107,10 +110,7 @@
 //! exponential of T2.45, to 2e-11) and `lauwerier` (cold fluid into a fracture between hot
 //! rock, within 3 % of Lauwerier 1955 at 1 mm grains) run these stages
 //! (`crates/scenario/src/cases/thermal/`). Not done yet: the cases `fracture-heat-exchange`
-//! and `hot-rock-hydrofrac`, a
-//! quasi-steady fluid temperature for thermal steps longer than the fluid's transit time (the
-//! explicit advection needs a Courant number <= 1), the benchmark row and temperatures in
-//! recordings.
+//! and `hot-rock-hydrofrac`, the benchmark row and temperatures in recordings.
 //!
 //! Parameters of the thesis (Table 3, granite at 200 C): `c_v = 1050 J/(kg K)`,
 //! `k = 3 W/(m K)`, `alpha_t = 1e-5 1/K`.

@@ -47,6 +47,7 @@ fn block(coupling: Coupling) -> (State, Pipeline, [hfdem_core::StageKey<Fracture
         initial_kelvin: 300.0,
         injection_kelvin: 300.0,
         drained_inflow_kelvin: 300.0,
+        advect: !matches!(coupling, Coupling::QuasiSteady { .. }),
     });
     let mut stages = StageList::new();
     stages.add(PoreNetwork::new(hp));
@@ -176,4 +177,29 @@ fn one_way_coupling_heats_the_rock_towards_the_held_fluid_and_leaves_the_fluid_a
     let r = pipe.get(fh).readout();
     let rock = rock_heat(&state);
     assert!(((rock - rock0) + r.to_fluid_j).abs() <= 1e-12 * rock0);
+}
+
+#[test]
+fn quasi_steady_fluid_stays_between_the_inflow_and_the_rock_and_the_rock_loses_what_it_takes() {
+    let (mut state, mut pipe, [fh]) = block(Coupling::QuasiSteady {
+        inflow_kelvin: 300.0,
+    });
+    let rock0 = rock_heat(&state);
+    for _ in 0..300 {
+        pipe.step(&mut state).unwrap();
+        let steady = pipe.get(fh).steady_kelvin();
+        // no new extremum: every reached pore between the inflow's and the hottest rock's
+        assert!(steady
+            .iter()
+            .filter(|t| t.is_finite())
+            .all(|&t| (300.0 - 1e-9..=400.0 + 1e-9).contains(&t)));
+    }
+    assert!(pipe.get(fh).steady_kelvin().iter().any(|t| t.is_finite()));
+    let r = pipe.get(fh).readout();
+    let rock = rock_heat(&state);
+    assert!(r.to_fluid_j > 0.0);
+    assert!(((rock - rock0) + r.to_fluid_j).abs() <= 1e-12 * rock0);
+    // the fluid stores nothing: all it took left through the outflow or is on its way in the
+    // pores' steady temperatures (the exchange of the channels into the right edge)
+    assert!(r.to_outflow_j > 0.0 && r.to_outflow_j <= r.to_fluid_j);
 }

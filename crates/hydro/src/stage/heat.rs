@@ -74,6 +74,22 @@ impl PoreNetwork {
             return;
         };
         let rc = hp.heat_capacity_j_m3_k;
+        if !hp.advect {
+            // the channels' flows only
+            let bounds = &self.params.boundaries;
+            for e in 0..self.chan_a.len() {
+                let (a, b) = (self.chan_a[e] as usize, self.chan_b[e]);
+                let c = self.conductance[e];
+                self.chan_moved[e] += if b != NONE {
+                    c * (self.p_flux[a] - self.p_flux[b as usize]) * dt
+                } else if let Boundary::Drained { pressure_pa } = bounds.side(self.chan_side[e]) {
+                    c * (self.p_flux[a] - pressure_pa) * dt
+                } else {
+                    0.0
+                };
+            }
+            return;
+        }
         let nd = self.stored.len();
         self.heat_density.clear();
         self.heat_density

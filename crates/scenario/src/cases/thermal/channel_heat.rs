@@ -119,6 +119,11 @@ pub struct ChannelHeat {
     pub steps: u64,
     /// Largest relative error of `theta` (domains and outlet) and of the flow rate, in (0, 1].
     pub tolerance: f64,
+    /// The quasi-steady coupling (the fluid stores no heat; its steady temperatures are solved
+    /// each step), for steps longer than a pore's transit time; default `false`: the two-way
+    /// coupling, whose heat advection needs a Courant number <= 1.
+    #[serde(default)]
+    pub quasi_steady: bool,
 }
 
 impl Case for ChannelHeat {
@@ -207,6 +212,7 @@ pub fn run(
         initial_kelvin: s.wall_kelvin,
         injection_kelvin: s.inlet_kelvin,
         drained_inflow_kelvin: s.inlet_kelvin,
+        advect: !s.quasi_steady,
     });
     let mut stages = StageList::new();
     let net = stages.add(PoreNetwork::new(hp));
@@ -214,7 +220,13 @@ pub fn run(
         fluid_conductivity_w_m_k: f.conductivity_w_m_k,
         fluid_density_kg_m3: f.density_kg_m3,
         fluid_viscosity_pa_s: f.viscosity_pa_s,
-        coupling: Coupling::TwoWay,
+        coupling: if s.quasi_steady {
+            Coupling::QuasiSteady {
+                inflow_kelvin: s.inlet_kelvin,
+            }
+        } else {
+            Coupling::TwoWay
+        },
     }));
     let mut pipe = build(sc, &mut state, stages, ctx)?;
     let mut max_courant = 0.0f64;
@@ -234,10 +246,18 @@ pub fn run(
         let fl = state.resources.get::<PoreFluid>().expect("published");
         let v = fl.heat.as_ref().expect("heat on");
         let gain = pipe.get(fh).channel_gain_j();
+        let steady = pipe.get(fh).steady_kelvin();
         for e in 0..v.moved_m3.len() {
             if v.domain_b[e] == u32::MAX && v.moved_m3[e] > 0.0 {
                 moved += v.moved_m3[e];
-                heat += v.moved_heat_j[e] + gain[e];
+                // the heat it carried from the last pore: advected, or (quasi-steady) at the
+                // pore's steady temperature
+                let carried = if s.quasi_steady {
+                    rho_c * v.moved_m3[e] * steady[v.domain_a[e] as usize]
+                } else {
+                    v.moved_heat_j[e]
+                };
+                heat += carried + gain[e];
             }
         }
     }
@@ -295,9 +315,13 @@ pub fn run(
         .get::<FluidHeatInput>()
         .map(|i| i.joules.clone())
         .unwrap_or_default();
+    let steady = pipe.get(fh).steady_kelvin();
     let mut domains: Vec<(f64, f64)> = (0..topo.domain_count() as u32)
         .map(|d| {
             let c = topo.domain_centroid(&state.particles.position, d);
+            if s.quasi_steady {
+                return (c.x, steady[d as usize]);
+            }
             let heat =
                 view.domain_heat_j[d as usize] + pending.get(d as usize).copied().unwrap_or(0.0);
             (c.x, heat / (rho_c * view.domain_stored_m3[d as usize]))

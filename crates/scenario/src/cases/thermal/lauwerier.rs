@@ -274,6 +274,7 @@ fn simulate(
         initial_kelvin: s.rock_kelvin,
         injection_kelvin: s.inlet_kelvin,
         drained_inflow_kelvin: s.inlet_kelvin,
+        advect: true,
     });
     let top = (2 * m - 1) as f64 * h;
     let row_box = |y: f64| ParticleSet::Region {
