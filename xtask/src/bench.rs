@@ -83,6 +83,12 @@ pub struct BenchArgs {
     /// scenarios/hydrofrac-study.ron). Refused without --hydrofrac.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub sets: Vec<String>,
+    /// Time the heat conduction stage instead: on the bonded specimen (about the first of
+    /// --bonded-sizes disks) with and without conduction, every step and every 10 steps, on
+    /// each of --threads, and thermal only on the study's 1 x 1 m block (writes
+    /// target/bench/thermal.json).
+    #[arg(long)]
+    pub thermal: bool,
     /// With --recording: override the case's settling time in s (default: the full case).
     #[arg(long)]
     pub recording_settle_s: Option<f64>,
@@ -197,10 +203,10 @@ struct Summary<'a> {
 }
 
 const BED_FILE: &str = "dense_bed_1e4.bin";
-const TILE_FILE: &str = "bonded_tile.json";
+pub(crate) const TILE_FILE: &str = "bonded_tile.json";
 
 /// Makes the genesis tile of the bonded rows, unless a matching file exists.
-fn prepare_tile(path: &Path) -> Result<()> {
+pub(crate) fn prepare_tile(path: &Path) -> Result<()> {
     let c = BondedSpecimenConfig::default();
     if path.exists() {
         // the tile is a cache: one made by another genesis (older version, other parameters)
@@ -310,6 +316,15 @@ fn proc_status_bytes(field: &str) -> Result<u64> {
 pub fn run(args: BenchArgs) -> Result<()> {
     if args.recording {
         return recording_overhead(&args);
+    }
+    if args.thermal {
+        return crate::bench_thermal::run(
+            args.bonded_sizes[0],
+            &args.threads,
+            args.steps,
+            args.quick,
+            &workspace_root(),
+        );
     }
     if args.hydrofrac {
         return crate::bench_hydro::run(

@@ -3,6 +3,7 @@
 
 mod bench;
 mod bench_hydro;
+mod bench_thermal;
 mod calibrate;
 
 use clap::{Parser, Subcommand};

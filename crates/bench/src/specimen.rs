@@ -162,6 +162,17 @@ impl BondedSpecimen {
         tile_path: &Path,
         progress: impl FnMut(GenesisPhase, f64),
     ) -> Result<Self, String> {
+        Self::build_with(config, tile_path, progress, Vec::new())
+    }
+
+    /// [`Self::build`] with `extra` stages listed after the bond stage (another physics timed on
+    /// the same specimen: the thermal benchmark adds the conduction stage).
+    pub fn build_with(
+        config: &BondedSpecimenConfig,
+        tile_path: &Path,
+        progress: impl FnMut(GenesisPhase, f64),
+        extra: Vec<Box<dyn hfdem_core::Stage>>,
+    ) -> Result<Self, String> {
         let [nx, ny] = config.tiles;
         if nx < 1 || ny < 1 {
             return Err(format!("tiles = {nx} x {ny}, valid range >= 1 x 1"));
@@ -198,6 +209,9 @@ impl BondedSpecimen {
             ..Default::default()
         }));
         stages.add(ParallelBonds::new());
+        for st in extra {
+            stages.push(st);
+        }
         stages.add(Leapfrog {
             local_damping: config.local_damping,
             ..Default::default()
