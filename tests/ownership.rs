@@ -19,7 +19,11 @@ const END: &str = "<!-- end of ownership table -->";
 fn every_stage() -> Vec<Box<dyn Stage>> {
     let dir = std::env::temp_dir().join(format!("hfdem-ownership-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let recorder = Recorder::create(&dir.join("table.mcap"), &serde_json::json!({})).unwrap();
+    // the recorder as the runner makes it: with the per-particle scalars it records
+    let mut recorder = Recorder::create(&dir.join("table.mcap"), &serde_json::json!({})).unwrap();
+    for s in hfdem::scenario::recorded_particle_scalars() {
+        recorder = recorder.with_particle_scalar(s);
+    }
     vec![
         Box::new(hfdem::thermal::ThermalExpansion::new(
             hfdem::thermal::ExpansionParams::default(),

@@ -84,8 +84,8 @@ struct ReplayArgs {
     /// Output PNG (default: FILE with the extension replaced by frame-K.png).
     #[arg(long, value_name = "OUT.png")]
     png: Option<PathBuf>,
-    /// Field the particles are coloured by: speed, vx, vy, spin, angle, radius, or a recorded
-    /// stage field.
+    /// Field the particles are coloured by: speed, vx, vy, spin, angle, radius, temperature (K,
+    /// in recordings of thermal runs), or another recorded stage field.
     #[arg(long, default_value = "speed")]
     field: String,
     /// Image size in pixels, WIDTHxHEIGHT.
@@ -657,6 +657,7 @@ fn inspect(file: &Path) -> ExitCode {
             f.run,
             f.step
         );
+        println!("fields: {}", viz::field_names(f).join(", "));
     }
     match &rec.scenario {
         Some(s) => {

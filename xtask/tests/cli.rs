@@ -440,3 +440,102 @@ fn bench_refuses_a_set_without_hydrofrac() {
         "{err}"
     );
 }
+
+#[test]
+fn a_recorded_thermal_run_replays_its_temperatures_and_a_dry_one_says_it_has_none() {
+    let dir = tmp("thermal-replay");
+    let mcap = dir.join("conduction.mcap");
+    let m = mcap.to_str().unwrap();
+    // the coarse strip (2 mm disks: 141 of them, a few thousand steps)
+    let (code, out, err) = xtask(&[
+        "run",
+        "conduction-1d",
+        "--set",
+        "setup.radius_m=2e-3",
+        "--record",
+        m,
+        "--record-every",
+        "500",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{out}\n{err}");
+    let rec = hfdem_record::read(&mcap).unwrap();
+    assert!(rec.complete);
+    assert!(rec.frames.len() >= 4, "{} frames", rec.frames.len());
+    for f in &rec.frames {
+        let t = f
+            .temperatures_k()
+            .expect("every frame carries temperatures");
+        assert_eq!(t.len(), f.x_m.len());
+        // between the held 0 C and 100 C
+        assert!(t.iter().all(|&k| (273.15..=373.15).contains(&k)), "{t:?}");
+    }
+    // the last frame of the first sub-run (the strip held at both ends; the semi-infinite
+    // variant follows as run 1): the held rows at their temperatures, the others in between
+    let k = rec.frames.iter().rposition(|f| f.run == 0).unwrap();
+    assert!(rec.frames[k].step > 0);
+    let t = rec.frames[k].temperatures_k().unwrap();
+    assert!(t.contains(&373.15) && t.contains(&273.15), "{t:?}");
+    assert!(t.iter().any(|&x| x != 273.15 && x != 293.15 && x != 373.15));
+
+    let (code, out, _) = xtask(&["inspect", m]);
+    assert_eq!(code, 0);
+    assert!(
+        out.contains("fields: speed") && out.contains("temperature"),
+        "{out}"
+    );
+
+    let png = dir.join("temperature.png");
+    let (code, out, err) = xtask(&[
+        "replay",
+        m,
+        "--frame",
+        &k.to_string(),
+        "--field",
+        "temperature",
+        "--png",
+        png.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{out}\n{err}");
+    let bytes = std::fs::read(&png).unwrap();
+    assert_eq!(
+        &bytes[..8],
+        b"\x89PNG\r\n\x1a\n",
+        "{} is not a PNG",
+        png.display()
+    );
+    let range = format!(
+        "temperature in [{}, {}] K",
+        hfdem_viz::format_number(273.15),
+        hfdem_viz::format_number(373.15)
+    );
+    assert!(out.contains(&range), "{out}");
+
+    // a recording without temperatures: exit 2, naming the fields it has
+    let dry = dir.join("pair.mcap");
+    let (code, out, err) = xtask(&[
+        "run",
+        "collision-pair",
+        "--record",
+        dry.to_str().unwrap(),
+        "--out",
+        dir.join("pair").to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{out}\n{err}");
+    let never = dir.join("never.png");
+    let (code, _, err) = xtask(&[
+        "replay",
+        dry.to_str().unwrap(),
+        "--field",
+        "temperature",
+        "--png",
+        never.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("no `temperature` field") && err.contains("valid fields: speed, vx"),
+        "{err}"
+    );
+    assert!(!never.exists());
+}

@@ -286,7 +286,10 @@ fn replay_renders_a_recorded_frame_and_rejects_bad_requests() {
 
     let (code, _, err) = xtask(&["replay", m, "--field", "temperature"]);
     assert_eq!(code, 2);
-    assert!(err.contains("valid fields: speed"), "{err}");
+    assert!(
+        err.contains("no `temperature` field") && err.contains("valid fields: speed"),
+        "{err}"
+    );
 
     let (code, _, err) = xtask(&["replay", dir.join("missing.mcap").to_str().unwrap()]);
     assert_eq!(code, 2);

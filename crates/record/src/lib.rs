@@ -6,7 +6,7 @@
 //! | topic | schema | content |
 //! |---|---|---|
 //! | `/scenario` | `hfdem.Document` | the resolved scenario (reproduces the run from the file alone) |
-//! | `/particles` | `hfdem.ParticleFrame` | positions, radii, velocities, spins, angles, stage fields |
+//! | `/particles` | `hfdem.ParticleFrame` | positions, radii, velocities, spins, angles, stage fields (temperatures `temperature_k` when the state has them) |
 //! | `/scene` | `foxglove.SceneUpdate` | particles as spheres (coloured by speed) and walls as lines |
 //! | `/scalars` | `hfdem.Scalars` | kinetic energy, contacts, ledger energies (broken bonds included), crack counts by kind, wall reactions, dt |
 //! | `/events` | `hfdem.Document` | discrete events (crack events once bonds exist) |
@@ -17,12 +17,26 @@
 //! file, so a run that is interrupted or goes unstable leaves every frame written so far readable;
 //! [`Recorder::finish`] (also called on drop) writes the summary section and footer.
 //!
+//! ## Per-particle fields of other crates: temperatures
+//!
+//! A frame's [`ParticleFrame::fields`] carries per-particle scalars of the physics crates, by
+//! name with the unit in it: the particles' temperatures, K, under [`TEMPERATURE_FIELD`]
+//! (`temperature_k`) when the recorded state holds `hfdem_thermal::ThermalState`. This crate
+//! depends on `hfdem-core` only, not on the crates whose data it records: a driver that depends
+//! on both hands the recorder a [`ParticleScalar`] per field ([`Recorder::with_particle_scalar`]:
+//! a name, the resource's [`DataId`], which [`RecordStage::access`] declares as read, and a
+//! function reading the values from the state). The scenario runner registers the
+//! temperatures for every recorded run (`hfdem_scenario::recorded_particle_scalars`); a frame
+//! of a state without the resource has no such entry, so a recording without temperatures is
+//! written as before (`"fields":{}`), and recordings made before the fields existed read as
+//! before.
+//!
 //! Reads the shared [`hfdem_core::State`]; writes only the file. Floats are written with the
 //! shortest representation that parses back to the same bits, so [`read`] returns exactly the
-//! recorded state. Compression is off (mcap's zstd/lz4 build C code).
+//! recorded state (temperatures included). Compression is off (mcap's zstd/lz4 build C code).
 #![warn(missing_docs)]
 
-use hfdem_core::{Access, Field, Phase, Stage, StageError, State};
+use hfdem_core::{Access, DataId, Field, Phase, Stage, StageError, State};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::fs::File;
@@ -72,6 +86,24 @@ pub enum RecordError {
     },
 }
 
+/// The key of the particles' temperatures, K, in [`ParticleFrame::fields`] (present when the
+/// recorded state held `hfdem_thermal::ThermalState`).
+pub const TEMPERATURE_FIELD: &str = "temperature_k";
+
+/// A per-particle scalar that the recorder writes into each frame's [`ParticleFrame::fields`]
+/// when the state holds it: the hook through which data of a physics crate that `hfdem-record`
+/// does not depend on gets into the recording (see the crate docs).
+#[derive(Debug, Clone, Copy)]
+pub struct ParticleScalar {
+    /// Its key in [`ParticleFrame::fields`], unit in the name (e.g. [`TEMPERATURE_FIELD`]).
+    pub name: &'static str,
+    /// The resource it is read from, declared by [`RecordStage::access`] as read.
+    pub data: DataId,
+    /// Its value per particle in `state`, `None` when the state does not hold it (the frame
+    /// then has no entry of this name).
+    pub values: fn(&State) -> Option<&[f64]>,
+}
+
 /// One recorded particle frame (`/particles`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -96,7 +128,8 @@ pub struct ParticleFrame {
     pub spin_rad_s: Vec<f64>,
     /// Rotation angles, rad.
     pub angle_rad: Vec<f64>,
-    /// Per-particle fields of other stages, by name.
+    /// Per-particle fields of other stages, by name with the unit in it: the temperatures, K,
+    /// under [`TEMPERATURE_FIELD`] when the recorded state held them ([`ParticleScalar`]).
     pub fields: BTreeMap<String, Vec<f64>>,
 }
 
@@ -117,6 +150,22 @@ impl ParticleFrame {
             angle_rad: p.angle.clone(),
             fields: BTreeMap::new(),
         }
+    }
+
+    /// The frame of the current state with the fields of `scalars` that the state holds.
+    pub fn with_scalars(state: &State, run: u32, scalars: &[ParticleScalar]) -> Self {
+        let mut f = Self::of(state, run);
+        for s in scalars {
+            if let Some(v) = (s.values)(state) {
+                f.fields.insert(s.name.to_string(), v.to_vec());
+            }
+        }
+        f
+    }
+
+    /// The particles' temperatures, K ([`TEMPERATURE_FIELD`]), if the frame has them.
+    pub fn temperatures_k(&self) -> Option<&[f64]> {
+        self.fields.get(TEMPERATURE_FIELD).map(Vec::as_slice)
     }
 }
 
@@ -425,6 +474,7 @@ pub struct Recorder {
     last_time_s: f64,
     buf: Vec<u8>,
     frames: u64,
+    scalars: Vec<ParticleScalar>,
 }
 
 impl std::fmt::Debug for Recorder {
@@ -432,6 +482,10 @@ impl std::fmt::Debug for Recorder {
         f.debug_struct("Recorder")
             .field("path", &self.path)
             .field("frames", &self.frames)
+            .field(
+                "scalars",
+                &self.scalars.iter().map(|s| s.name).collect::<Vec<_>>(),
+            )
             .finish()
     }
 }
@@ -498,10 +552,24 @@ impl Recorder {
             last_time_s: 0.0,
             buf: vec![],
             frames: 0,
+            scalars: vec![],
         };
         let data = serde_json::to_vec(scenario).expect("JSON value serialises");
         r.write(r.ch.scenario, 0, &data)?;
         Ok(r)
+    }
+
+    /// Writes `scalar` into every frame of a state that holds it (see [`ParticleScalar`]); a
+    /// second scalar of the same name replaces the first.
+    pub fn with_particle_scalar(mut self, scalar: ParticleScalar) -> Self {
+        self.scalars.retain(|s| s.name != scalar.name);
+        self.scalars.push(scalar);
+        self
+    }
+
+    /// The per-particle scalars the frames carry when the state holds them.
+    pub fn particle_scalars(&self) -> &[ParticleScalar] {
+        &self.scalars
     }
 
     /// The file being written.
@@ -545,14 +613,15 @@ impl Recorder {
         self.run += 1;
     }
 
-    /// Writes a particle frame, a scene update and the scalars of `state`, then flushes.
+    /// Writes a particle frame (with the [`ParticleScalar`]s the state holds), a scene update
+    /// and the scalars of `state`, then flushes.
     pub fn frame(&mut self, state: &State) -> Result<(), RecordError> {
         let ns = self.log_ns(state.clock.time_s);
         self.last_time_s = state.clock.time_s;
         let mut buf = std::mem::take(&mut self.buf);
         buf.clear();
-        serde_json::to_writer(&mut buf, &ParticleFrame::of(state, self.run))
-            .expect("frame serialises");
+        let frame = ParticleFrame::with_scalars(state, self.run, &self.scalars);
+        serde_json::to_writer(&mut buf, &frame).expect("frame serialises");
         self.write(self.ch.particles, ns, &buf)?;
         buf.clear();
         serde_json::to_writer(&mut buf, &scene_of(state, ns)).expect("scene serialises");
@@ -627,19 +696,32 @@ impl hfdem_core::EventSink for Recorder {
 }
 
 /// The recording stage: writes a frame when the pipeline is built and every `every_steps` steps.
-/// Phase `Monitor`; reads the whole state, writes nothing in it.
+/// Phase `Monitor`; reads the particles, contacts, walls, cracks, ledger and the resources of
+/// the recorder's [`ParticleScalar`]s, writes nothing in the state.
 #[derive(Debug)]
 pub struct RecordStage {
     recorder: SharedRecorder,
     every_steps: u64,
+    /// The resources of the recorder's per-particle scalars (declared as read).
+    reads: Vec<DataId>,
 }
 
 impl RecordStage {
     /// A stage writing to `recorder` every `every_steps` (>= 1) steps.
     pub fn new(recorder: SharedRecorder, every_steps: u64) -> Self {
+        let mut reads: Vec<DataId> = vec![];
+        {
+            let r = recorder.lock().unwrap_or_else(|e| e.into_inner());
+            for s in r.particle_scalars() {
+                if !reads.contains(&s.data) {
+                    reads.push(s.data);
+                }
+            }
+        }
         Self {
             recorder,
             every_steps: every_steps.max(1),
+            reads,
         }
     }
 
@@ -668,6 +750,9 @@ impl Stage for RecordStage {
             Access::Read(Field::Cracks),
             Access::Read(Field::Ledger),
         ]
+        .into_iter()
+        .chain(self.reads.iter().map(|&d| Access::Read(Field::Data(d))))
+        .collect()
     }
     fn setup(&mut self, state: &mut State) -> Result<(), StageError> {
         self.frame(state)
@@ -883,6 +968,105 @@ mod tests {
         std::fs::remove_file(&path).ok();
     }
 
+    /// Per-particle temperatures of a crate this one does not depend on (as
+    /// `hfdem_thermal::ThermalState`).
+    #[derive(Debug, Clone)]
+    struct Temps(Vec<f64>);
+
+    impl hfdem_core::Resource for Temps {
+        fn hash_bits(&self, h: &mut dyn std::hash::Hasher) {
+            hfdem_core::hash_f64s(h, &self.0);
+        }
+    }
+
+    fn temperature() -> ParticleScalar {
+        ParticleScalar {
+            name: TEMPERATURE_FIELD,
+            data: DataId::of::<Temps>(),
+            values: |s| s.resources.get::<Temps>().map(|t| t.0.as_slice()),
+        }
+    }
+
+    fn with_temperatures(mut s: State) -> State {
+        let n = s.particles.len();
+        // values whose shortest decimal forms are long (1/3, pi, round-off of 0.1 + 0.2)
+        let kelvin = (0..n)
+            .map(|k| 293.15 + k as f64 / 3.0 + std::f64::consts::PI * 1e-7 + (0.1 + 0.2))
+            .collect();
+        s.resources.insert(Temps(kelvin));
+        s
+    }
+
+    #[test]
+    fn frames_with_temperatures_read_back_bit_for_bit_and_frames_without_still_read() {
+        let path = tmp("temperatures");
+        let cold = state();
+        let mut hot = with_temperatures(state());
+        let mut r = Recorder::create(&path, &serde_json::json!({}))
+            .unwrap()
+            .with_particle_scalar(temperature());
+        r.frame(&cold).unwrap();
+        r.frame(&hot).unwrap();
+        let first = hot.resources.get::<Temps>().unwrap().0.clone();
+        hot.clock.step = 3;
+        hot.resources.get_mut::<Temps>().unwrap().0[7] = 1e4 - 1.0 / 7.0;
+        r.frame(&hot).unwrap();
+        r.finish().unwrap();
+        let back = read(&path).unwrap();
+        assert_eq!(back.frames.len(), 3);
+        // a state without the resource: no entry, the frame as written without the hook
+        assert!(back.frames[0].fields.is_empty());
+        assert_eq!(back.frames[0].temperatures_k(), None);
+        assert_eq!(back.frames[0], ParticleFrame::of(&cold, 0));
+        let second = &hot.resources.get::<Temps>().unwrap().0;
+        for (f, want) in back.frames[1..].iter().zip([&first, second]) {
+            let got = f.temperatures_k().expect("temperatures recorded");
+            assert_eq!(got.len(), want.len());
+            for (a, b) in got.iter().zip(want) {
+                assert_eq!(a.to_bits(), b.to_bits());
+            }
+        }
+        assert_eq!(back.frames[2].step, 3);
+        assert_eq!(
+            back.frames[2],
+            ParticleFrame::with_scalars(&hot, 0, &[temperature()])
+        );
+        std::fs::remove_file(&path).ok();
+    }
+
+    #[test]
+    fn a_frame_without_temperatures_is_written_as_before_and_old_frames_read() {
+        let s = state();
+        // the bytes of a frame of a state without temperatures do not depend on the hook
+        let plain = serde_json::to_vec(&ParticleFrame::of(&s, 0)).unwrap();
+        let hooked = serde_json::to_vec(&ParticleFrame::with_scalars(&s, 0, &[temperature()]));
+        assert_eq!(plain, hooked.unwrap());
+        assert!(String::from_utf8(plain.clone())
+            .unwrap()
+            .ends_with(r#""fields":{}}"#));
+        // a frame message as recorded before the temperatures existed
+        let old = r#"{"run":0,"step":5,"time_s":1e-3,"x_m":[0.1],"y_m":[0.2],"radius_m":[1e-3],"vx_m_s":[0.0],"vy_m_s":[0.0],"spin_rad_s":[0.0],"angle_rad":[0.0],"fields":{}}"#;
+        let f: ParticleFrame = serde_json::from_str(old).unwrap();
+        assert_eq!((f.step, f.temperatures_k()), (5, None));
+    }
+
+    #[test]
+    fn the_record_stage_declares_the_resources_of_its_scalars() {
+        let path = tmp("access");
+        let plain = Recorder::create(&path, &serde_json::json!({})).unwrap();
+        let stage = RecordStage::new(Arc::new(Mutex::new(plain)), 10);
+        let temps = Access::Read(Field::Data(DataId::of::<Temps>()));
+        assert!(!stage.access().contains(&temps));
+        let hooked = Recorder::create(&path, &serde_json::json!({}))
+            .unwrap()
+            .with_particle_scalar(temperature())
+            .with_particle_scalar(temperature());
+        assert_eq!(hooked.particle_scalars().len(), 1);
+        let stage = RecordStage::new(Arc::new(Mutex::new(hooked)), 10);
+        assert_eq!(stage.access().iter().filter(|a| **a == temps).count(), 1);
+        std::fs::remove_file(&path).ok();
+    }
+
     #[test]
     fn every_message_validates_against_its_schema() {
         let path = tmp("schemas");
@@ -894,13 +1078,23 @@ mod tests {
         s.ledger
             .set(hfdem_core::EnergyAccount::heat("conducted_j"), -1.5e-3);
         s.cracks.push(crack(0, hfdem_core::CrackKind::Shear));
-        let mut r = Recorder::create(&path, &serde_json::json!({"case": "test"})).unwrap();
+        let mut r = Recorder::create(&path, &serde_json::json!({"case": "test"}))
+            .unwrap()
+            .with_particle_scalar(temperature());
         r.frame(&s).unwrap();
+        let hot = with_temperatures(s.clone());
+        r.frame(&hot).unwrap();
         r.event(0.0, &serde_json::json!({"kind": "test"})).unwrap();
         r.summary(&serde_json::json!({"ok": true})).unwrap();
         r.finish().unwrap();
         let msgs = raw_messages(&path).unwrap();
-        assert!(msgs.len() >= 6);
+        assert!(msgs.len() >= 9);
+        let with_t = msgs
+            .iter()
+            .filter(|m| m.0 == "/particles")
+            .filter(|m| String::from_utf8_lossy(&m.2).contains(TEMPERATURE_FIELD))
+            .count();
+        assert_eq!(with_t, 1);
         for (topic, schema, data) in msgs {
             let schema: serde_json::Value = serde_json::from_str(&schema).unwrap();
             let v = jsonschema::validator_for(&schema).unwrap();

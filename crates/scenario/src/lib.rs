@@ -222,6 +222,24 @@ pub struct RunOptions {
     pub interrupt: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
 }
 
+/// The per-particle scalars every recorded run writes into its frames when the state holds
+/// them: the temperatures of `hfdem-thermal` ([`hfdem_thermal::ThermalState`], K, under
+/// [`hfdem_record::TEMPERATURE_FIELD`]). They are given to the recorder here, in the runner that
+/// depends on both crates, so that `hfdem-record` depends on `hfdem-core` only.
+pub fn recorded_particle_scalars() -> Vec<hfdem_record::ParticleScalar> {
+    use hfdem_thermal::ThermalState;
+    vec![hfdem_record::ParticleScalar {
+        name: hfdem_record::TEMPERATURE_FIELD,
+        data: hfdem_core::DataId::of::<ThermalState>(),
+        values: |state| {
+            state
+                .resources
+                .get::<ThermalState>()
+                .map(|t| t.kelvin.as_slice())
+        },
+    }]
+}
+
 /// Runs a loaded scenario. `progress` receives the fraction done (0..1) now and then.
 pub fn run(
     loaded: &LoadedScenario,
@@ -260,8 +278,11 @@ pub fn run_with(
     }
     if let Some(path) = &opts.record {
         let doc = serde_json::json!({ "case": loaded.name, "file": loaded.path.display().to_string(), "scenario": sc });
-        let rec = hfdem_record::Recorder::create(path, &doc)
+        let mut rec = hfdem_record::Recorder::create(path, &doc)
             .map_err(|e| ScenarioError::Record(e.to_string()))?;
+        for s in recorded_particle_scalars() {
+            rec = rec.with_particle_scalar(s);
+        }
         ctx.recorder = Some(std::sync::Arc::new(std::sync::Mutex::new(rec)));
     }
     let result = cases::run(&sc, &mut ctx);

@@ -119,7 +119,7 @@
 //! exponential of T2.45, to 2e-11) and `lauwerier` (cold fluid into a fracture between hot
 //! rock, within 3 % of Lauwerier 1955 at 1 mm grains) run these stages
 //! (`crates/scenario/src/cases/thermal/`). Not done yet: the cases `fracture-heat-exchange`
-//! and `hot-rock-hydrofrac`, the benchmark row and temperatures in recordings.
+//! and `hot-rock-hydrofrac` and the benchmark row; recorded frames carry the temperatures.
 //!
 //! Parameters of the thesis (Table 3, granite at 200 C): `c_v = 1050 J/(kg K)`,
 //! `k = 3 W/(m K)`, `alpha_t = 1e-5 1/K`.

@@ -2,7 +2,7 @@
 
 use crate::colour::{viridis, Rgb};
 use crate::{check_size, create_parent, draw_error, fonts, format_number, VizError, FONT};
-use hfdem_record::{ParticleFrame, Recording};
+use hfdem_record::{ParticleFrame, Recording, TEMPERATURE_FIELD};
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::path::Path;
@@ -26,7 +26,8 @@ pub struct ColoredSegment {
 }
 
 /// The fields every frame has: `(name, unit, meaning)`. Stage fields in
-/// [`ParticleFrame::fields`] come after these, by their own names (unit unknown, shown as `-`).
+/// [`ParticleFrame::fields`] come after these: those of [`STAGE_FIELDS`] by their short names
+/// with their units, any other by its own key (unit unknown, shown as `-`).
 pub const BUILTIN_FIELDS: [(&str, &str, &str); 6] = [
     ("speed", "m/s", "|v|"),
     ("vx", "m/s", "velocity x"),
@@ -40,21 +41,59 @@ pub const BUILTIN_FIELDS: [(&str, &str, &str); 6] = [
     ("radius", "m", "radius"),
 ];
 
-/// Every field name `frame` can be coloured by: the built-in ones, then its stage fields.
+/// A per-particle field of a physics crate that frames carry when the recorded state had it
+/// (in [`ParticleFrame::fields`], under `key`), known here by a short name and a unit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct StageField {
+    /// The name to colour by (`--field`), e.g. `temperature`.
+    pub name: &'static str,
+    /// Its key in [`ParticleFrame::fields`], e.g. `temperature_k`.
+    pub key: &'static str,
+    /// Its unit, e.g. `K`.
+    pub unit: &'static str,
+    /// What it is and which recordings have it (for the error when a recording has not).
+    pub meaning: &'static str,
+}
+
+/// The stage fields with a name and unit of their own: the particles' temperatures (K,
+/// `hfdem-thermal`).
+pub const STAGE_FIELDS: [StageField; 1] = [StageField {
+    name: "temperature",
+    key: TEMPERATURE_FIELD,
+    unit: "K",
+    meaning: "particle temperatures, recorded when the state holds hfdem-thermal's ThermalState \
+              (e.g. `cargo xtask run conduction-1d --record FILE.mcap`)",
+}];
+
+/// Every field name `frame` can be coloured by: the built-in ones, then its stage fields (by
+/// their [`STAGE_FIELDS`] names where they have one).
 pub fn field_names(frame: &ParticleFrame) -> Vec<String> {
+    let stage = frame.fields.keys().map(|k| {
+        STAGE_FIELDS
+            .iter()
+            .find(|f| f.key == k)
+            .map_or_else(|| k.clone(), |f| f.name.to_string())
+    });
     BUILTIN_FIELDS
         .iter()
         .map(|f| f.0.to_string())
-        .chain(frame.fields.keys().cloned())
+        .chain(stage)
         .collect()
 }
 
-/// The values of `field` per particle and its unit (`-` when unknown).
+/// The values of `field` per particle and its unit (`-` when unknown). A [`STAGE_FIELDS`] name
+/// (or key) the frame does not carry is [`VizError::NotRecorded`], any other unknown name
+/// [`VizError::UnknownField`]; both list the valid names.
 pub fn field_values(frame: &ParticleFrame, field: &str) -> Result<(Vec<f64>, String), VizError> {
+    let known = STAGE_FIELDS
+        .iter()
+        .find(|f| f.name == field || f.key == field);
     let unit = BUILTIN_FIELDS
         .iter()
         .find(|f| f.0 == field)
-        .map_or("-", |f| f.1)
+        .map(|f| f.1)
+        .or(known.map(|f| f.unit))
+        .unwrap_or("-")
         .to_string();
     let v = match field {
         "speed" => frame
@@ -68,12 +107,20 @@ pub fn field_values(frame: &ParticleFrame, field: &str) -> Result<(Vec<f64>, Str
         "spin" => frame.spin_rad_s.clone(),
         "angle" => frame.angle_rad.clone(),
         "radius" => frame.radius_m.clone(),
-        other => match frame.fields.get(other) {
+        other => match frame.fields.get(known.map_or(other, |f| f.key)) {
             Some(v) => v.clone(),
             None => {
-                return Err(VizError::UnknownField {
-                    field: other.into(),
-                    valid: field_names(frame),
+                return Err(match known {
+                    Some(f) => VizError::NotRecorded {
+                        field: other.into(),
+                        key: f.key.into(),
+                        meaning: f.meaning.into(),
+                        valid: field_names(frame),
+                    },
+                    None => VizError::UnknownField {
+                        field: other.into(),
+                        valid: field_names(frame),
+                    },
                 })
             }
         },

@@ -6,12 +6,14 @@
 //!
 //! - **A particle frame** of a recorded run ([`render_frame`], [`replay`]): every particle as a
 //!   filled, anti-aliased disk at its true radius (equal scale on both axes), coloured by a field
-//!   (`speed`, `vx`, `vy`, `spin`, `angle`, `radius`, or any per-particle field a stage recorded in
-//!   [`ParticleFrame::fields`]), with a thin darker rim and, when a disk is at least 5 px across
-//!   its radius, a line from the centre to the rim at the particle's rotation angle; walls as dark
-//!   lines (from the recording's `/scene` messages, [`walls_of_scene`]); a colour bar with the
-//!   field's name, unit and labelled minimum, middle and maximum. Extra coloured segments
-//!   ([`ColoredSegment`], e.g. bond cracks in later work) are drawn on top.
+//!   (`speed`, `vx`, `vy`, `spin`, `angle`, `radius`, `temperature` in K when the recording
+//!   carries the particles' temperatures ([`STAGE_FIELDS`]), or any other per-particle field a
+//!   stage recorded in [`ParticleFrame::fields`]), with a thin darker rim and, when a disk is at
+//!   least 5 px across its radius, a line from the centre to the rim at the particle's rotation
+//!   angle; walls as dark lines (from the recording's `/scene` messages, [`walls_of_scene`]); a
+//!   colour bar with the field's name, unit and labelled minimum, middle and maximum. Extra
+//!   coloured segments ([`ColoredSegment`], e.g. bond cracks in later work) are drawn on top. A
+//!   field the recording lacks is an error listing the fields it has.
 //! - **A time series** ([`plot_series`]): one or more curves of y against x with axis labels and
 //!   units, linear or logarithmic axes; each curve a line, a line with markers, a dashed grey
 //!   reference, or markers only ([`LineStyle::Points`]: measured points against reference lines,
@@ -35,7 +37,7 @@ pub use colour::{viridis, Rgb};
 pub use frame::{
     default_title, field_names, field_values, nearest_frame, render_frame, replay, select_frame,
     walls_at, walls_of_scene, ColoredSegment, FrameInfo, FrameOptions, FrameSelect, Polyline,
-    BUILTIN_FIELDS,
+    StageField, BUILTIN_FIELDS, STAGE_FIELDS,
 };
 pub use hfdem_record::{ParticleFrame, Recording};
 pub use map::{render_map, MapScene};
@@ -56,6 +58,18 @@ pub enum VizError {
     UnknownField {
         /// The name asked for.
         field: String,
+        /// The names the frame has.
+        valid: Vec<String>,
+    },
+    /// A field the viewer knows ([`STAGE_FIELDS`]) that the recording does not carry.
+    #[error("the recording has no `{field}` field: its frames carry no `{key}` ({meaning}); valid fields: {}", valid.join(", "))]
+    NotRecorded {
+        /// The name asked for.
+        field: String,
+        /// Its key in the frames' `fields`.
+        key: String,
+        /// What it is and which recordings have it.
+        meaning: String,
         /// The names the frame has.
         valid: Vec<String>,
     },

@@ -80,6 +80,19 @@ fn a_frame_renders_at_the_requested_size() {
 fn an_unknown_field_lists_the_valid_ones_and_writes_nothing() {
     let (f, walls) = lattice();
     let out = tmp("never.png");
+    let e = render_frame(&f, &walls, &[], "porosity", &out, &FrameOptions::default()).unwrap_err();
+    assert!(matches!(e, VizError::UnknownField { .. }), "{e:?}");
+    let msg = e.to_string();
+    for name in ["speed", "spin", "radius", "pressure"] {
+        assert!(msg.contains(name), "{msg}");
+    }
+    assert!(!out.exists());
+}
+
+#[test]
+fn temperatures_render_in_kelvin_and_their_absence_names_the_fields_there_are() {
+    let (mut f, walls) = lattice();
+    let out = tmp("no-temperature.png");
     let e = render_frame(
         &f,
         &walls,
@@ -89,11 +102,41 @@ fn an_unknown_field_lists_the_valid_ones_and_writes_nothing() {
         &FrameOptions::default(),
     )
     .unwrap_err();
+    assert!(matches!(e, VizError::NotRecorded { .. }), "{e:?}");
     let msg = e.to_string();
-    for name in ["speed", "spin", "radius", "pressure"] {
+    for name in [
+        "no `temperature`",
+        "temperature_k",
+        "ThermalState",
+        "speed",
+        "pressure",
+    ] {
         assert!(msg.contains(name), "{msg}");
     }
     assert!(!out.exists());
+
+    let n = f.x_m.len();
+    let kelvin: Vec<f64> = (0..n).map(|k| 273.15 + k as f64).collect();
+    f.fields
+        .insert(hfdem_record::TEMPERATURE_FIELD.into(), kelvin.clone());
+    let names = field_names(&f);
+    assert!(names.contains(&"temperature".to_string()), "{names:?}");
+    assert!(!names.contains(&"temperature_k".to_string()), "{names:?}");
+    assert_eq!(f.temperatures_k(), Some(&kelvin[..]));
+    let opts = FrameOptions {
+        size: (640, 480),
+        ..Default::default()
+    };
+    let out = tmp("temperature.png");
+    let info = render_frame(&f, &walls, &[], "temperature", &out, &opts).unwrap();
+    assert_eq!(decoded_size(&out), (640, 480));
+    assert_eq!(
+        (info.unit.as_str(), info.min, info.max),
+        ("K", 273.15, 273.15 + (n - 1) as f64)
+    );
+    // the frame's key works too
+    let (v, unit) = field_values(&f, "temperature_k").unwrap();
+    assert_eq!((v, unit.as_str()), (kelvin, "K"));
 }
 
 #[test]

@@ -131,7 +131,10 @@ pub struct Conduction1d {
 
 impl Case for Conduction1d {
     const KIND: &'static str = "conduction-1d";
-    const USES: &'static [TopLevel] = &[TopLevel::Time];
+    const USES: &'static [TopLevel] = &[TopLevel::Time, TopLevel::RecordEverySteps];
+    /// `seed`, `gravity_m_s2`, `material`, `contact` and `integrator` (the strip has no
+    /// mechanics; its material is `setup.material`). `record_every_steps` is used: a recorded
+    /// run's frames carry the particles' temperatures.
     fn instead(block: TopLevel) -> String {
         super::unused_note(block)
     }
