@@ -72,15 +72,6 @@
 //! network's `FluidHeatInput` (heat for its domains, added at its next step). Its explicit bound
 //! `m c / sum h L` is reported like the conduction's; a step above it stops with a diagnostic.
 //!
-//! ## Threads
-//!
-//! The pipe gather (from [`pipes::PARALLEL_MIN_PARTICLES`] particles) and the explicit update's
-//! pipe powers and reservoir updates (from [`stage::PARALLEL_MIN_PIPES`] pipes) run in
-//! parallel chunks on the calling rayon pool; every value comes from its own inputs and the
-//! powers are added to the particles in pipe order, so the bits do not depend on the thread
-//! count (`tests/threads.rs`). The backward-Euler solve and the exchange with the fracture fluid
-//! run on one thread.
-//!
 //! ## Stepping modes: which one when
 //!
 //! Heat crosses a 1 mm grain in about `R^2 / kappa ~ 1 s` (granite `kappa = k / (rho c) ~

@@ -83,8 +83,6 @@ pub struct PipeList {
     crack_keys: Vec<u64>,
     /// Cracks already read into `crack_keys`.
     seen_cracks: usize,
-    /// Scratch of the parallel gather: one list per chunk of first particles.
-    chunks: Vec<PipeChunk>,
 }
 
 impl PipeList {
@@ -112,11 +110,6 @@ impl PipeList {
     /// When `cracks_insulate`, a pair whose bond broke (in the crack log) has no pipe even
     /// while it touches; otherwise a closed crack conducts through its contact, as in PFC2D,
     /// and an open crack (no bond, no contact) never conducts.
-    ///
-    /// From [`PARALLEL_MIN_PARTICLES`] particles on, and on a rayon pool of more than one
-    /// thread, the merge runs in chunks of [`PARTICLE_CHUNK`] first particles in parallel, each
-    /// chunk on its own slices of the two sorted lists, and the chunks are joined in order: the
-    /// same list, bit for bit, as the one-thread merge.
     pub fn gather(
         &mut self,
         contacts: &ContactList,
@@ -134,125 +127,36 @@ impl PipeList {
             self.crack_keys.dedup();
             self.seen_cracks = cracks.len();
         }
-        let n = position.len();
-        let nc = contacts
-            .i
-            .len()
-            .min(contacts.j.len())
-            .min(contacts.overlap_m.len());
-        let lists = Lists {
-            ci: &contacts.i[..nc],
-            cj: &contacts.j[..nc],
-            overlap: &contacts.overlap_m[..nc],
-            bi: &bonds.i,
-            bj: &bonds.j,
-            intact: &bonds.intact,
-            crack_keys: if cracks_insulate {
-                &self.crack_keys
-            } else {
-                &[]
-            },
-            position,
-        };
-        if n < PARALLEL_MIN_PARTICLES || rayon::current_num_threads() < 2 {
-            self.i.clear();
-            self.j.clear();
-            self.length_m.clear();
-            lists.merge(0, u32::MAX, &mut self.i, &mut self.j, &mut self.length_m);
-            return;
-        }
-        use rayon::prelude::*;
-        let chunks = n.div_ceil(PARTICLE_CHUNK);
-        self.chunks.resize_with(chunks, PipeChunk::default);
-        self.chunks.par_iter_mut().enumerate().for_each(|(c, ch)| {
-            let lo = (c * PARTICLE_CHUNK) as u32;
-            let hi = if c + 1 == chunks {
-                u32::MAX
-            } else {
-                ((c + 1) * PARTICLE_CHUNK) as u32
-            };
-            ch.i.clear();
-            ch.j.clear();
-            ch.length_m.clear();
-            lists.merge(lo, hi, &mut ch.i, &mut ch.j, &mut ch.length_m);
-        });
         self.i.clear();
         self.j.clear();
         self.length_m.clear();
-        for ch in &self.chunks {
-            self.i.extend_from_slice(&ch.i);
-            self.j.extend_from_slice(&ch.j);
-            self.length_m.extend_from_slice(&ch.length_m);
-        }
-    }
-}
-
-/// From this many particles on, [`PipeList::gather`] merges in parallel chunks.
-pub const PARALLEL_MIN_PARTICLES: usize = 8192;
-
-/// First particles per chunk of the parallel gather.
-pub const PARTICLE_CHUNK: usize = 4096;
-
-/// One chunk's pipes (scratch of the parallel gather).
-#[derive(Debug, Clone, Default)]
-struct PipeChunk {
-    i: Vec<u32>,
-    j: Vec<u32>,
-    length_m: Vec<f64>,
-}
-
-/// The sorted lists the gather merges.
-struct Lists<'a> {
-    ci: &'a [u32],
-    cj: &'a [u32],
-    overlap: &'a [f64],
-    bi: &'a [u32],
-    bj: &'a [u32],
-    intact: &'a [bool],
-    crack_keys: &'a [u64],
-    position: &'a [DVec2],
-}
-
-impl Lists<'_> {
-    /// Merges the pairs whose first particle is in `[lo, hi)` into the three arrays.
-    fn merge(
-        &self,
-        lo: u32,
-        hi: u32,
-        out_i: &mut Vec<u32>,
-        out_j: &mut Vec<u32>,
-        out_l: &mut Vec<f64>,
-    ) {
-        let c0 = self.ci.partition_point(|&i| i < lo);
-        let c1 = self.ci.partition_point(|&i| i < hi);
-        let b0 = self.bi.partition_point(|&i| i < lo);
-        let b1 = self.bi.partition_point(|&i| i < hi);
-        let k0 = pair_key(lo, 0);
-        let mut ik = self.crack_keys.partition_point(|&k| k < k0);
-        let (ci, cj, ov) = (&self.ci[..c1], &self.cj[..c1], &self.overlap[..c1]);
-        let (bi, bj, intact) = (&self.bi[..b1], &self.bj[..b1], &self.intact[..b1]);
+        let (ci, cj, ov) = (&contacts.i[..], &contacts.j[..], &contacts.overlap_m[..]);
+        let nc = ci.len().min(cj.len()).min(ov.len());
+        let nb = bonds.len();
+        let (mut ic, mut ib) = (0usize, 0usize);
         let next_contact = |mut k: usize| {
-            while k < c1 && ov[k] <= 0.0 {
+            while k < nc && ov[k] <= 0.0 {
                 k += 1;
             }
             k
         };
         let next_bond = |mut k: usize| {
-            while k < b1 && !intact[k] {
+            while k < nb && !bonds.intact[k] {
                 k += 1;
             }
             k
         };
-        let mut ic = next_contact(c0);
-        let mut ib = next_bond(b0);
+        ic = next_contact(ic);
+        ib = next_bond(ib);
+        let mut ik = 0usize;
         loop {
-            let kc = if ic < c1 {
+            let kc = if ic < nc {
                 pair_key(ci[ic], cj[ic])
             } else {
                 u64::MAX
             };
-            let kb = if ib < b1 {
-                pair_key(bi[ib], bj[ib])
+            let kb = if ib < nb {
+                pair_key(bonds.i[ib], bonds.j[ib])
             } else {
                 u64::MAX
             };
@@ -267,7 +171,7 @@ impl Lists<'_> {
             if bonded {
                 ib = next_bond(ib + 1);
             }
-            if !bonded && !self.crack_keys.is_empty() {
+            if cracks_insulate && !bonded {
                 while ik < self.crack_keys.len() && self.crack_keys[ik] < key {
                     ik += 1;
                 }
@@ -276,9 +180,10 @@ impl Lists<'_> {
                 }
             }
             let (a, b) = ((key >> 32) as u32, key as u32);
-            out_i.push(a);
-            out_j.push(b);
-            out_l.push(self.position[b as usize].distance(self.position[a as usize]));
+            self.i.push(a);
+            self.j.push(b);
+            self.length_m
+                .push(position[b as usize].distance(position[a as usize]));
         }
     }
 }

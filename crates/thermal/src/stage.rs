@@ -25,7 +25,6 @@ use std::cell::RefCell;
 
 use hfdem_core::{Access, DataId, DtBound, Field, Phase, Stage, StageError, State};
 use hfdem_sparse::{DirectError, DirectSolver, SpdSystem};
-use rayon::prelude::*;
 
 use crate::boundary::{BoundaryKind, ThermalBoundary};
 use crate::data::HeatSources;
@@ -170,18 +169,7 @@ pub struct Conduction {
     g_sum_w_k: RefCell<Vec<f64>>,
     /// The [`HeatSources`] taken for this update, J per particle (scratch).
     source_j: Vec<f64>,
-    /// Each pipe's power of this update, W (scratch).
-    pipe_w: Vec<f64>,
 }
-
-/// From this many pipes on, and on a pool of several threads, the explicit update computes the
-/// pipes' powers and the particles' new temperatures in parallel chunks (each value from its own
-/// inputs: the bits do not depend on the thread count; the powers are added to the particles in
-/// pipe order on one thread).
-pub const PARALLEL_MIN_PIPES: usize = 16384;
-
-/// Values per task of the parallel loops.
-const CHUNK: usize = 4096;
 
 impl Conduction {
     /// The stage with these parameters (checked when the pipeline is built).
@@ -203,7 +191,6 @@ impl Conduction {
             cholesky: DirectSolver::default(),
             g_sum_w_k: RefCell::new(Vec::new()),
             source_j: Vec::new(),
-            pipe_w: Vec::new(),
         }
     }
 
@@ -534,54 +521,17 @@ impl Conduction {
         net.fill(0.0);
         // pipe powers (Eq. 2.29), out of i into j; each pipe's one value is taken from one end
         // and given to the other, so the exchange is antisymmetric to the bit
-        // (the powers in parallel chunks of pipes on a pool of several threads, then added in
-        // pipe order: the same bits on any thread count)
         let pipes = &self.pipes;
-        let par = pipes.len() >= PARALLEL_MIN_PIPES && rayon::current_num_threads() > 1;
-        if par {
-            let mut q = std::mem::take(&mut self.pipe_w);
-            q.resize(pipes.len(), 0.0);
-            let kelvin = &t.kelvin[..];
-            q.par_chunks_mut(CHUNK).enumerate().for_each(|(c, qs)| {
-                for (d, q) in qs.iter_mut().enumerate() {
-                    let k = c * CHUNK + d;
-                    let (i, j) = (pipes.i[k] as usize, pipes.j[k] as usize);
-                    *q = (kelvin[i] - kelvin[j]) / (eta * pipes.length_m[k]);
-                }
-            });
-            for k in 0..pipes.len() {
-                let (i, j) = (pipes.i[k] as usize, pipes.j[k] as usize);
-                net[i] -= q[k];
-                net[j] += q[k];
-            }
-            self.pipe_w = q;
-        } else {
-            for k in 0..pipes.len() {
-                let (i, j) = (pipes.i[k] as usize, pipes.j[k] as usize);
-                let q = (t.kelvin[i] - t.kelvin[j]) / (eta * pipes.length_m[k]);
-                net[i] -= q;
-                net[j] += q;
-            }
+        for k in 0..pipes.len() {
+            let (i, j) = (pipes.i[k] as usize, pipes.j[k] as usize);
+            let q = (t.kelvin[i] - t.kelvin[j]) / (eta * pipes.length_m[k]);
+            net[i] -= q;
+            net[j] += q;
         }
         let supplied_j = self.add_fluxes(&mut net, dt);
-        // forward Euler (Eq. 2.31), each particle on its own
-        {
-            let (kelvin, heat) = (&mut t.kelvin[..], &t.specific_heat_j_kg_k[..]);
-            let mass = &p.mass[..];
-            let update = |i0: usize, ks: &mut [f64]| {
-                for (d, k) in ks.iter_mut().enumerate() {
-                    let i = i0 + d;
-                    *k += dt * net[i] / (mass[i] * heat[i]);
-                }
-            };
-            if par {
-                kelvin
-                    .par_chunks_mut(CHUNK)
-                    .enumerate()
-                    .for_each(|(c, ks)| update(c * CHUNK, ks));
-            } else {
-                update(0, kelvin);
-            }
+        // forward Euler (Eq. 2.31)
+        for i in 0..net.len() {
+            t.kelvin[i] += dt * net[i] / (p.mass[i] * t.specific_heat_j_kg_k[i]);
         }
         self.net_w = net;
         // held temperatures: the heat the reset takes is booked
