@@ -72,6 +72,14 @@
 //! network's `FluidHeatInput` (heat for its domains, added at its next step). Its explicit bound
 //! `m c / sum h L` is reported like the conduction's; a step above it stops with a diagnostic.
 //!
+//! ## Threads
+//!
+//! The stages run on one thread, so their bits do not depend on the thread count
+//! (`tests/threads.rs`). A chunked parallel pipe gather and explicit update (bit-identical) was
+//! tried and measured slower: the 1 x 1 m block's thermal-only steps fell from 3,108 to 1,411
+//! per second on 2 threads, and the bonded specimen's conduction / contact ratio did not improve
+//! (`docs/benchmarks.md`, section 10).
+//!
 //! ## Stepping modes: which one when
 //!
 //! Heat crosses a 1 mm grain in about `R^2 / kappa ~ 1 s` (granite `kappa = k / (rho c) ~
