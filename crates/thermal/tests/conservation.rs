@@ -8,7 +8,7 @@
 
 mod common;
 
-use hfdem_core::{DVec2, Material, Pipeline, StageList, State, TimeStepControl};
+use hfdem_core::{Pipeline, StageList, State, TimeStepControl};
 use hfdem_thermal::{
     Conduction, ConductionParams, ParticleSet, PipeResistance, Scheme, ThermalBoundary,
     ThermalState, HELD, SUPPLIED,
@@ -16,34 +16,6 @@ use hfdem_thermal::{
 use proptest::prelude::*;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-
-/// `n` disks at random places, bonds between random pairs, random temperatures and heats.
-fn random_network(n: usize, seed: u64) -> State {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut state = State::new(vec![Material::default()]);
-    for _ in 0..n {
-        let position = DVec2::new(rng.random_range(0.0..0.02), rng.random_range(0.0..0.02));
-        let radius_m = rng.random_range(0.5e-3..1.5e-3);
-        common::push_disk(&mut state, position, radius_m, false);
-    }
-    let mut pairs = std::collections::BTreeSet::new();
-    for _ in 0..3 * n {
-        let (a, b) = (rng.random_range(0..n as u32), rng.random_range(0..n as u32));
-        if a != b {
-            pairs.insert((a.min(b), a.max(b)));
-        }
-    }
-    for (i, j) in pairs {
-        state.bonds.push(common::bond(i, j, 1e-3, 1e7));
-    }
-    let kelvin = (0..n).map(|_| rng.random_range(200.0..800.0)).collect();
-    let specific_heat_j_kg_k = (0..n).map(|_| rng.random_range(500.0..1500.0)).collect();
-    state.resources.insert_particle_data(ThermalState {
-        kelvin,
-        specific_heat_j_kg_k,
-    });
-    state
-}
 
 /// Explicit at the automatic step (`implicit_dt: None`) or backward Euler at this fixed step.
 fn run(
@@ -99,6 +71,16 @@ fn run(
     )
 }
 
+/// [`common::random_network`] with its temperatures and heats in a `ThermalState`.
+fn network(n: usize, seed: u64, lo_k: f64, hi_k: f64) -> State {
+    let (mut state, kelvin, specific_heat_j_kg_k) = common::random_network(n, seed, lo_k, hi_k);
+    state.resources.insert_particle_data(ThermalState {
+        kelvin,
+        specific_heat_j_kg_k,
+    });
+    state
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(48))]
 
@@ -108,7 +90,7 @@ proptest! {
         seed in 0u64..1_000_000,
         breaks in proptest::collection::vec(0usize..1000, 0..4),
     ) {
-        let (before, after, booked) = run(random_network(n, seed), Vec::new(), &breaks, seed, None);
+        let (before, after, booked) = run(network(n, seed, 200.0, 800.0), Vec::new(), &breaks, seed, None);
         prop_assert_eq!(booked, 0.0);
         let rel = (after - before).abs() / before;
         prop_assert!(rel <= 1e-12, "relative heat error {:e}", rel);
@@ -128,7 +110,7 @@ proptest! {
             ThermalBoundary::held(ParticleSet::List(vec![0, 1]), 900.0),
             ThermalBoundary::flux(ParticleSet::List(vec![2, 3, 4]), power),
         ];
-        let (before, after, booked) = run(random_network(n, seed), boundaries, &[], seed, None);
+        let (before, after, booked) = run(network(n, seed, 200.0, 800.0), boundaries, &[], seed, None);
         let rel = ((after - before) - booked).abs() / before;
         prop_assert!(rel <= 1e-12, "relative heat error {:e}", rel);
     }
@@ -141,7 +123,7 @@ proptest! {
         dt in 0.1f64..100.0,
     ) {
         let (before, after, booked) =
-            run(random_network(n, seed), Vec::new(), &breaks, seed, Some(dt));
+            run(network(n, seed, 200.0, 800.0), Vec::new(), &breaks, seed, Some(dt));
         prop_assert_eq!(booked, 0.0);
         let rel = (after - before).abs() / before;
         prop_assert!(rel <= 1e-12, "relative heat error {:e}", rel);
@@ -163,7 +145,7 @@ proptest! {
             ThermalBoundary::flux(ParticleSet::List(vec![1, 2, 3, 4]), power),
         ];
         let (before, after, booked) =
-            run(random_network(n, seed), boundaries, &[], seed, Some(dt));
+            run(network(n, seed, 200.0, 800.0), boundaries, &[], seed, Some(dt));
         let rel = ((after - before) - booked).abs() / before;
         prop_assert!(rel <= 1e-12, "relative heat error {:e}", rel);
     }

@@ -7,39 +7,10 @@
 
 mod common;
 
-use hfdem_core::{DVec2, Material, Pipeline, StageList, State, TimeStepControl};
+use hfdem_core::{Pipeline, StageList, State, TimeStepControl};
 use hfdem_thermal::convection::{exchange, ChannelFlow, FluidThermal};
 use hfdem_thermal::{Conduction, ConductionParams, PipeResistance, Scheme, ThermalState};
 use proptest::prelude::*;
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
-
-/// `n` random disks with random bonds, temperatures in `[lo, hi]` and random heats.
-fn network(n: usize, seed: u64, lo: f64, hi: f64) -> State {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut state = State::new(vec![Material::default()]);
-    for _ in 0..n {
-        let p = DVec2::new(rng.random_range(0.0..0.02), rng.random_range(0.0..0.02));
-        common::push_disk(&mut state, p, rng.random_range(0.5e-3..1.5e-3), false);
-    }
-    let mut pairs = std::collections::BTreeSet::new();
-    for _ in 0..3 * n {
-        let (a, b) = (rng.random_range(0..n as u32), rng.random_range(0..n as u32));
-        if a != b {
-            pairs.insert((a.min(b), a.max(b)));
-        }
-    }
-    for (i, j) in pairs {
-        state.bonds.push(common::bond(i, j, 1e-3, 1e7));
-    }
-    let kelvin = (0..n).map(|_| rng.random_range(lo..hi)).collect();
-    let specific_heat_j_kg_k = (0..n).map(|_| rng.random_range(500.0..1500.0)).collect();
-    state.resources.insert_particle_data(ThermalState {
-        kelvin,
-        specific_heat_j_kg_k,
-    });
-    state
-}
 
 fn extremes(state: &State) -> (f64, f64) {
     let t = &state.resources.get::<ThermalState>().unwrap().kelvin;
@@ -47,6 +18,16 @@ fn extremes(state: &State) -> (f64, f64) {
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
             (a.min(x), b.max(x))
         })
+}
+
+/// [`common::random_network`] with its temperatures and heats in a `ThermalState`.
+fn network(n: usize, seed: u64, lo_k: f64, hi_k: f64) -> State {
+    let (mut state, kelvin, specific_heat_j_kg_k) = common::random_network(n, seed, lo_k, hi_k);
+    state.resources.insert_particle_data(ThermalState {
+        kelvin,
+        specific_heat_j_kg_k,
+    });
+    state
 }
 
 proptest! {

@@ -73,3 +73,32 @@ pub fn hex_lattice(
     }
     state
 }
+
+/// `n` disks at random places in a 20 mm square (radii 0.5 to 1.5 mm), bonds between random
+/// pairs, random temperatures in `[lo_k, hi_k)` and specific heats in 500 to 1500 J/(kg K): the
+/// random networks of the property tests. Returns the state and the temperatures and specific
+/// heats (for a `ThermalState`: this file is also compiled into the crate's unit tests, where
+/// the crate is not `hfdem_thermal`).
+pub fn random_network(n: usize, seed: u64, lo_k: f64, hi_k: f64) -> (State, Vec<f64>, Vec<f64>) {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut state = State::new(vec![Material::default()]);
+    for _ in 0..n {
+        let position = DVec2::new(rng.random_range(0.0..0.02), rng.random_range(0.0..0.02));
+        let radius_m = rng.random_range(0.5e-3..1.5e-3);
+        push_disk(&mut state, position, radius_m, false);
+    }
+    let mut pairs = std::collections::BTreeSet::new();
+    for _ in 0..3 * n {
+        let (a, b) = (rng.random_range(0..n as u32), rng.random_range(0..n as u32));
+        if a != b {
+            pairs.insert((a.min(b), a.max(b)));
+        }
+    }
+    for (i, j) in pairs {
+        state.bonds.push(bond(i, j, 1e-3, 1e7));
+    }
+    let kelvin = (0..n).map(|_| rng.random_range(lo_k..hi_k)).collect();
+    let specific_heat_j_kg_k = (0..n).map(|_| rng.random_range(500.0..1500.0)).collect();
+    (state, kelvin, specific_heat_j_kg_k)
+}

@@ -33,12 +33,9 @@ use crate::error::ScenarioError;
 use crate::format::{Check, Scenario, TopLevel};
 use crate::report::{CaseOutcome, CurveStyle, Figure, Metric};
 use hfdem_core::{state_fingerprint_all, StageList};
-use hfdem_hydro::{
-    Boundaries, Boundary, FluidHeat, FluidHeatInput, FluidParams, FluidUpdate, HydroParams,
-    PoreFluid, PoreNetwork,
-};
+use hfdem_hydro::{FluidHeatInput, FluidParams, PoreFluid, PoreNetwork};
 use hfdem_thermal::convection::{heat_transfer_coefficient_w_m2_k, FluidThermal};
-use hfdem_thermal::{Coupling, FractureHeat, FractureHeatParams, ThermalState};
+use hfdem_thermal::{Coupling, FractureHeat, ThermalState};
 use serde::{Deserialize, Serialize};
 
 /// The fluid of `channel-heat`.
@@ -141,40 +138,23 @@ impl Case for ChannelHeat {
             1000,
             "2 to 1000",
         );
-        c.range(
-            "setup.aperture_m",
-            self.aperture_m,
-            self.aperture_m > 0.0 && self.aperture_m <= 1e-3,
-            "in (0, 1e-3] m",
-        );
-        fluid_checks(c, "setup.fluid", &self.fluid);
-        c.range(
-            "setup.inlet_pressure_pa",
-            self.inlet_pressure_pa,
-            self.inlet_pressure_pa > 0.0 && self.inlet_pressure_pa <= 1e9,
-            "in (0, 1e9] Pa",
-        );
-        super::kelvin_check(c, "setup.inlet_kelvin", self.inlet_kelvin);
-        super::kelvin_check(c, "setup.wall_kelvin", self.wall_kelvin);
-        if self.inlet_kelvin == self.wall_kelvin {
-            c.error(
-                "setup.inlet_kelvin".into(),
-                format!("{}", self.inlet_kelvin),
-                "different from setup.wall_kelvin (nothing to exchange)".into(),
-            );
-        }
+        super::fracture_flow_checks(sc, c, &self.flow(), "setup.wall_kelvin", self.wall_kelvin);
         c.count("setup.steps", self.steps, 10, 10_000_000, "10 to 10000000");
         c.relative_tolerance("setup.tolerance", self.tolerance);
-        if sc.time.dt_s.is_none() {
-            c.error(
-                "time.dt_s".into(),
-                "unset".into(),
-                "a fixed step (> 0 s) that keeps the heat advection's Courant number at most 1 (the implicit pore network reports no step bound)".into(),
-            );
-        }
     }
     fn run(&self, sc: &Scenario, ctx: &mut CaseContext) -> Result<CaseOutcome, ScenarioError> {
         run(sc, self, ctx)
+    }
+}
+
+impl ChannelHeat {
+    fn flow(&self) -> super::FractureFlow {
+        super::FractureFlow {
+            aperture_m: self.aperture_m,
+            fluid: self.fluid,
+            inlet_pressure_pa: self.inlet_pressure_pa,
+            inlet_kelvin: self.inlet_kelvin,
+        }
     }
 }
 
@@ -193,41 +173,25 @@ pub fn run(
         .insert_particle_data(ThermalState::uniform(np, s.wall_kelvin, 1050.0));
     let f = s.fluid;
     let rho_c = f.density_kg_m3 * f.specific_heat_j_kg_k;
-    let mut hp = HydroParams::new(FluidParams {
-        viscosity_pa_s: f.viscosity_pa_s,
-        initial_aperture_m: s.aperture_m,
-        ..FluidParams::default()
-    });
-    hp.update = FluidUpdate::Implicit;
-    hp.pressure_forces = false;
-    hp.boundaries = Boundaries {
-        left: Boundary::Drained {
-            pressure_pa: s.inlet_pressure_pa,
+    let hp = super::fracture_flow_hydro(
+        &s.flow(),
+        FluidParams {
+            initial_aperture_m: s.aperture_m,
+            ..FluidParams::default()
         },
-        right: Boundary::Drained { pressure_pa: 0.0 },
-        ..Boundaries::sealed()
-    };
-    hp.heat = Some(FluidHeat {
-        heat_capacity_j_m3_k: rho_c,
-        initial_kelvin: s.wall_kelvin,
-        injection_kelvin: s.inlet_kelvin,
-        drained_inflow_kelvin: s.inlet_kelvin,
-        advect: !s.quasi_steady,
-    });
+        s.wall_kelvin,
+        !s.quasi_steady,
+    );
     let mut stages = StageList::new();
     let net = stages.add(PoreNetwork::new(hp));
-    let fh = stages.add(FractureHeat::new(FractureHeatParams {
-        fluid_conductivity_w_m_k: f.conductivity_w_m_k,
-        fluid_density_kg_m3: f.density_kg_m3,
-        fluid_viscosity_pa_s: f.viscosity_pa_s,
-        coupling: if s.quasi_steady {
-            Coupling::QuasiSteady {
-                inflow_kelvin: s.inlet_kelvin,
-            }
-        } else {
-            Coupling::TwoWay
-        },
-    }));
+    let coupling = if s.quasi_steady {
+        Coupling::QuasiSteady {
+            inflow_kelvin: s.inlet_kelvin,
+        }
+    } else {
+        Coupling::TwoWay
+    };
+    let fh = stages.add(FractureHeat::new(super::fracture_heat_params(&f, coupling)));
     let mut pipe = build(sc, &mut state, stages, ctx)?;
     let mut max_courant = 0.0f64;
     for k in 0..s.steps {

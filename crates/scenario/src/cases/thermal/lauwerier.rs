@@ -43,7 +43,7 @@
 //! heat of the step, over its store) against the closed form at its centroid's distance from
 //! the inlet, where the fluid has arrived; the metric is the largest difference in `theta`.
 
-use super::{hex_eta_k_per_w_m, hex_strip, kelvin_check, material_checks, ThermalMaterial};
+use super::{hex_eta_k_per_w_m, hex_strip, material_checks, ThermalMaterial};
 use crate::cases::thermal::channel_heat::ChannelFluid;
 use crate::cases::{build, pipeline_error, Case, CaseContext};
 use crate::error::ScenarioError;
@@ -51,13 +51,10 @@ use crate::format::{Check, Scenario, TopLevel, MAX_PARTICLES};
 use crate::report::{CaseOutcome, CurveStyle, Figure, Metric};
 
 use hfdem_core::{state_fingerprint_all, Crack, CrackKind, DVec2, StageList};
-use hfdem_hydro::{
-    Boundaries, Boundary, FluidHeat, FluidHeatInput, FluidParams, FluidUpdate, HydroParams,
-    PoreFluid, PoreNetwork,
-};
+use hfdem_hydro::{FluidHeatInput, FluidParams, PoreFluid, PoreNetwork};
 use hfdem_thermal::{
-    Conduction, ConductionParams, Coupling, FractureHeat, FractureHeatParams, ParticleSet,
-    PipeResistance, ThermalBoundary, ThermalState,
+    Conduction, ConductionParams, Coupling, FractureHeat, ParticleSet, PipeResistance,
+    ThermalBoundary, ThermalState,
 };
 use serde::{Deserialize, Serialize};
 
@@ -126,41 +123,25 @@ impl Case for Lauwerier {
                 format!("columns x 2 rows_each_side <= {MAX_PARTICLES} disks (this block: {n})"),
             );
         }
-        c.range(
-            "setup.aperture_m",
-            self.aperture_m,
-            self.aperture_m > 0.0 && self.aperture_m <= 1e-3,
-            "in (0, 1e-3] m",
-        );
         material_checks(c, "setup.rock", &self.rock);
-        super::channel_heat::fluid_checks(c, "setup.fluid", &self.fluid);
-        c.range(
-            "setup.inlet_pressure_pa",
-            self.inlet_pressure_pa,
-            self.inlet_pressure_pa > 0.0 && self.inlet_pressure_pa <= 1e9,
-            "in (0, 1e9] Pa",
-        );
-        kelvin_check(c, "setup.rock_kelvin", self.rock_kelvin);
-        kelvin_check(c, "setup.inlet_kelvin", self.inlet_kelvin);
-        if self.rock_kelvin == self.inlet_kelvin {
-            c.error(
-                "setup.inlet_kelvin".into(),
-                format!("{}", self.inlet_kelvin),
-                "different from setup.rock_kelvin (nothing to exchange)".into(),
-            );
-        }
+        let flow = self.flow(self.inlet_pressure_pa);
+        super::fracture_flow_checks(sc, c, &flow, "setup.rock_kelvin", self.rock_kelvin);
         c.list("setup.times_s", &self.times_s, 1, |t| t > 0.0, "> 0 s");
         c.relative_tolerance("setup.tolerance", self.tolerance);
-        if sc.time.dt_s.is_none() {
-            c.error(
-                "time.dt_s".into(),
-                "unset".into(),
-                "a fixed step (> 0 s) that keeps the heat advection's Courant number at most 1 (the implicit pore network reports no step bound)".into(),
-            );
-        }
     }
     fn run(&self, sc: &Scenario, ctx: &mut CaseContext) -> Result<CaseOutcome, ScenarioError> {
         run(sc, self, ctx)
+    }
+}
+
+impl Lauwerier {
+    fn flow(&self, inlet_pressure_pa: f64) -> super::FractureFlow {
+        super::FractureFlow {
+            aperture_m: self.aperture_m,
+            fluid: self.fluid,
+            inlet_pressure_pa,
+            inlet_kelvin: self.inlet_kelvin,
+        }
     }
 }
 
@@ -254,28 +235,16 @@ fn simulate(
     ));
     let f = s.fluid;
     let rho_c = f.density_kg_m3 * f.specific_heat_j_kg_k;
-    let mut hp = HydroParams::new(FluidParams {
-        viscosity_pa_s: f.viscosity_pa_s,
-        initial_aperture_m: 0.0,
-        broken_aperture_m: s.aperture_m,
-        ..FluidParams::default()
-    });
-    hp.update = FluidUpdate::Implicit;
-    hp.pressure_forces = false;
-    hp.boundaries = Boundaries {
-        left: Boundary::Drained {
-            pressure_pa: inlet_pressure_pa,
+    let hp = super::fracture_flow_hydro(
+        &s.flow(inlet_pressure_pa),
+        FluidParams {
+            initial_aperture_m: 0.0,
+            broken_aperture_m: s.aperture_m,
+            ..FluidParams::default()
         },
-        right: Boundary::Drained { pressure_pa: 0.0 },
-        ..Boundaries::sealed()
-    };
-    hp.heat = Some(FluidHeat {
-        heat_capacity_j_m3_k: rho_c,
-        initial_kelvin: s.rock_kelvin,
-        injection_kelvin: s.inlet_kelvin,
-        drained_inflow_kelvin: s.inlet_kelvin,
-        advect: true,
-    });
+        s.rock_kelvin,
+        true,
+    );
     let top = (2 * m - 1) as f64 * h;
     let row_box = |y: f64| ParticleSet::Region {
         min_m: DVec2::new(-2.0 * r, y - 0.25 * h),
@@ -283,12 +252,10 @@ fn simulate(
     };
     let mut stages = StageList::new();
     let net = stages.add(PoreNetwork::new(hp));
-    let fh = stages.add(FractureHeat::new(FractureHeatParams {
-        fluid_conductivity_w_m_k: f.conductivity_w_m_k,
-        fluid_density_kg_m3: f.density_kg_m3,
-        fluid_viscosity_pa_s: f.viscosity_pa_s,
-        coupling: Coupling::TwoWay,
-    }));
+    let fh = stages.add(FractureHeat::new(super::fracture_heat_params(
+        &f,
+        Coupling::TwoWay,
+    )));
     stages.add(Conduction::new(ConductionParams {
         resistance: PipeResistance::Uniform {
             eta_k_per_w_m: hex_eta_k_per_w_m(r, s.rock.conductivity_w_m_k),

@@ -124,3 +124,99 @@ pub(crate) fn hex_eta_k_per_w_m(r: f64, k: f64) -> f64 {
     let l = 2.0 * r;
     hfdem_thermal::pipes::uniform_eta_k_per_w_m(k, 3f64.sqrt() / 2.0 * l * l, 3.0 * l)
 }
+
+/// The checks the fracture-flow cases (`channel-heat`, `lauwerier`) share: the aperture, the
+/// fluid, the inlet pressure, the inlet temperature against the rock's at `rock_path` (they must
+/// differ), and a fixed step.
+pub(crate) fn fracture_flow_checks(
+    sc: &crate::format::Scenario,
+    c: &mut Check,
+    flow: &FractureFlow,
+    rock_path: &str,
+    rock_kelvin: f64,
+) {
+    c.range(
+        "setup.aperture_m",
+        flow.aperture_m,
+        flow.aperture_m > 0.0 && flow.aperture_m <= 1e-3,
+        "in (0, 1e-3] m",
+    );
+    channel_heat::fluid_checks(c, "setup.fluid", &flow.fluid);
+    c.range(
+        "setup.inlet_pressure_pa",
+        flow.inlet_pressure_pa,
+        flow.inlet_pressure_pa > 0.0 && flow.inlet_pressure_pa <= 1e9,
+        "in (0, 1e9] Pa",
+    );
+    kelvin_check(c, rock_path, rock_kelvin);
+    kelvin_check(c, "setup.inlet_kelvin", flow.inlet_kelvin);
+    if flow.inlet_kelvin == rock_kelvin {
+        c.error(
+            "setup.inlet_kelvin".into(),
+            format!("{}", flow.inlet_kelvin),
+            format!("different from {rock_path} (nothing to exchange)"),
+        );
+    }
+    if sc.time.dt_s.is_none() {
+        c.error(
+            "time.dt_s".into(),
+            "unset".into(),
+            "a fixed step (> 0 s) that keeps the heat advection's Courant number at most 1 (the implicit pore network reports no step bound)".into(),
+        );
+    }
+}
+
+/// The fracture-flow fields of a case, gathered for the shared set-up.
+pub(crate) struct FractureFlow {
+    pub aperture_m: f64,
+    pub fluid: channel_heat::ChannelFluid,
+    pub inlet_pressure_pa: f64,
+    pub inlet_kelvin: f64,
+}
+
+/// The pore network of the fracture-flow cases: the fluid `base` (its apertures) with the
+/// fluid's viscosity, implicit, no pressure forces, drained left at the inlet pressure and right
+/// at 0, carrying heat (advected when `advect`) from `initial_kelvin`, the inflow at the inlet's.
+pub(crate) fn fracture_flow_hydro(
+    flow: &FractureFlow,
+    base: hfdem_hydro::FluidParams,
+    initial_kelvin: f64,
+    advect: bool,
+) -> hfdem_hydro::HydroParams {
+    use hfdem_hydro::{Boundaries, Boundary, FluidHeat, FluidUpdate, HydroParams};
+    let f = flow.fluid;
+    let mut hp = HydroParams::new(hfdem_hydro::FluidParams {
+        viscosity_pa_s: f.viscosity_pa_s,
+        ..base
+    });
+    hp.update = FluidUpdate::Implicit;
+    hp.pressure_forces = false;
+    hp.boundaries = Boundaries {
+        left: Boundary::Drained {
+            pressure_pa: flow.inlet_pressure_pa,
+        },
+        right: Boundary::Drained { pressure_pa: 0.0 },
+        ..Boundaries::sealed()
+    };
+    hp.heat = Some(FluidHeat {
+        heat_capacity_j_m3_k: f.density_kg_m3 * f.specific_heat_j_kg_k,
+        initial_kelvin,
+        injection_kelvin: flow.inlet_kelvin,
+        drained_inflow_kelvin: flow.inlet_kelvin,
+        advect,
+    });
+    hp
+}
+
+/// The exchange stage's parameters for the case's fluid and `coupling`.
+pub(crate) fn fracture_heat_params(
+    fluid: &channel_heat::ChannelFluid,
+    coupling: hfdem_thermal::Coupling,
+) -> hfdem_thermal::FractureHeatParams {
+    hfdem_thermal::FractureHeatParams {
+        fluid_conductivity_w_m_k: fluid.conductivity_w_m_k,
+        fluid_density_kg_m3: fluid.density_kg_m3,
+        fluid_viscosity_pa_s: fluid.viscosity_pa_s,
+        coupling,
+    }
+}
