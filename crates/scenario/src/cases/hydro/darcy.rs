@@ -7,7 +7,6 @@
 //! The skeleton is held still (no mechanics): a permeability test at the genesis stress.
 
 use super::fluid_param_checks;
-use crate::cases::lab::{genesis_for, resolve_rock, specimen_path};
 use crate::cases::lab::{lab_checks, LabSpecimens, Rock};
 use crate::cases::{pipeline_error, Case, CaseContext};
 use crate::error::ScenarioError;
@@ -20,7 +19,6 @@ use hfdem_core::{
 use hfdem_hydro::{
     Boundaries, Boundary, FluidParams, FluidUpdate, HydroParams, HydroReadout, PoreNetwork,
 };
-use hfdem_lab::specimen;
 use serde::{Deserialize, Serialize};
 
 /// The exact check of `darcy-permeability`: a regular hexagonal packing of equal bonded disks.
@@ -249,11 +247,7 @@ pub fn run(
     s: &DarcyPermeability,
     ctx: &mut CaseContext,
 ) -> Result<CaseOutcome, ScenarioError> {
-    let rock = resolve_rock(&s.rock, &s.rock_file, ctx)?;
-    let seed = s.specimen.seeds[0];
-    let g = genesis_for(&s.specimen, seed);
-    let path = specimen_path(ctx, &s.specimen, seed, None);
-    let sp = specimen(&rock, &g, &path, None).map_err(crate::cases::lab_error)?;
+    let (rock, sp) = crate::cases::lab::first_specimen(&s.rock, &s.rock_file, &s.specimen, ctx)?;
     let size = sp.packing.box_size_m;
     let mut out = CaseOutcome {
         particles: sp.state.particles.len(),

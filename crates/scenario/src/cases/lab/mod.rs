@@ -337,6 +337,23 @@ pub fn genesis_for(sp: &LabSpecimens, seed: u64) -> GenesisParams {
     GenesisParams { seed, ..sp.genesis }
 }
 
+/// The rock (inline or from its file) and the bonded specimen of the first seed of `specimens`
+/// (loaded from its file, or made and written there): the set-up of the one-seed cases that are
+/// not lab tests (`darcy-permeability`, `thermal-expansion`).
+pub fn first_specimen(
+    rock: &Rock,
+    rock_file: &Option<String>,
+    specimens: &LabSpecimens,
+    ctx: &CaseContext,
+) -> Result<(Rock, hfdem_lab::Specimen), ScenarioError> {
+    let rock = resolve_rock(rock, rock_file, ctx)?;
+    let seed = specimens.seeds[0];
+    let g = genesis_for(specimens, seed);
+    let path = specimen_path(ctx, specimens, seed, None);
+    let sp = hfdem_lab::specimen(&rock, &g, &path, None).map_err(crate::cases::lab_error)?;
+    Ok((rock, sp))
+}
+
 /// Adds the outcome fields shared by the lab cases from their tests.
 pub fn outcome_from(tests: &[&TestResult]) -> crate::report::CaseOutcome {
     let mut fp = String::new();

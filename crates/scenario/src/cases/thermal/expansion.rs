@@ -25,16 +25,16 @@
 //!   chains, so the first break reads against the compressive strength scale `E alpha dT`.
 
 use super::kelvin_check;
-use crate::cases::lab::{genesis_for, lab_checks, one_seed, resolve_rock, specimen_path};
+use crate::cases::lab::{lab_checks, one_seed};
 use crate::cases::lab::{LabSpecimens, Rock};
-use crate::cases::{build, lab_error, pipeline_error, Case, CaseContext};
+use crate::cases::{build, pipeline_error, Case, CaseContext};
 use crate::error::ScenarioError;
 use crate::format::{Check, Scenario, TopLevel};
 use crate::report::{CaseOutcome, CurveStyle, Figure, Metric};
 use hfdem_core::{
     state_fingerprint_all, Access, DVec2, DataId, Field, Phase, Stage, StageError, State,
 };
-use hfdem_lab::{bonded_stages, specimen};
+use hfdem_lab::bonded_stages;
 use hfdem_specimen::{read_frame, AxisControl, FrameWalls, LoadFrame};
 use hfdem_thermal::{ExpansionParams, ThermalState};
 use serde::{Deserialize, Serialize};
@@ -311,11 +311,7 @@ pub fn run(
     s: &ThermalExpansion,
     ctx: &mut CaseContext,
 ) -> Result<CaseOutcome, ScenarioError> {
-    let rock = resolve_rock(&s.rock, &s.rock_file, ctx)?;
-    let seed = s.specimen.seeds[0];
-    let g = genesis_for(&s.specimen, seed);
-    let path = specimen_path(ctx, &s.specimen, seed, None);
-    let sp = specimen(&rock, &g, &path, None).map_err(lab_error)?;
+    let (rock, sp) = crate::cases::lab::first_specimen(&s.rock, &s.rock_file, &s.specimen, ctx)?;
     let mut base = sp.state.clone();
     let n = base.particles.len();
     base.resources
