@@ -115,7 +115,6 @@ pub struct FractureHeat {
     /// fluid came in), and the scratch of the march.
     steady_kelvin: Vec<f64>,
     march: March,
-    pressure_scratch: Vec<f64>,
 }
 
 /// Scratch of the quasi-steady march (kept between steps).
@@ -145,7 +144,6 @@ impl FractureHeat {
             channel_gain_j: Vec::new(),
             steady_kelvin: Vec::new(),
             march: March::default(),
-            pressure_scratch: Vec::new(),
         }
     }
 
@@ -418,9 +416,6 @@ impl Stage for FractureHeat {
         let (hydro_step, v): (u64, &FluidHeatView) = view;
         let fl = state.resources.get::<PoreFluid>().expect("checked above");
         let readout_has_borehole = fl.readout.borehole_pressure_pa.is_some();
-        let pressures = std::mem::take(&mut self.pressure_scratch);
-        let mut pressures = pressures;
-        pressures.clone_from(&fl.domain_pressure_pa);
         let Some(th) = state.resources.get::<ThermalState>() else {
             return Err(Self::setup_error(
                 "no ThermalState: list the Conduction stage (or insert the temperatures)".into(),
@@ -479,11 +474,18 @@ impl Stage for FractureHeat {
                                 .into(),
                         ));
                     }
-                    self.march(v, &pressures, &th.kelvin, &fluid, dt, inflow_kelvin, &mut r);
+                    self.march(
+                        v,
+                        &fl.domain_pressure_pa,
+                        &th.kelvin,
+                        &fluid,
+                        dt,
+                        inflow_kelvin,
+                        &mut r,
+                    );
                 }
             }
         }
-        self.pressure_scratch = pressures;
         r.steps += 1;
         self.readout = r;
         // the explicit exchange is stable while dt <= m c / sum h L at every wall

@@ -169,6 +169,9 @@ pub struct Conduction {
     g_sum_w_k: RefCell<Vec<f64>>,
     /// The [`HeatSources`] taken for this update, J per particle (scratch).
     source_j: Vec<f64>,
+    /// Whether the state held [`HeatSources`] at this update (otherwise `source_j` is stale
+    /// and not added).
+    has_sources: bool,
 }
 
 impl Conduction {
@@ -191,6 +194,7 @@ impl Conduction {
             cholesky: DirectSolver::default(),
             g_sum_w_k: RefCell::new(Vec::new()),
             source_j: Vec::new(),
+            has_sources: false,
         }
     }
 
@@ -441,10 +445,11 @@ impl Stage for Conduction {
             Some(s) if s.joules.len() == self.source_j.len() => {
                 self.source_j.copy_from_slice(&s.joules);
                 s.joules.fill(0.0);
+                self.has_sources = true;
                 self.source_j.iter().sum::<f64>()
             }
             _ => {
-                self.source_j.fill(0.0);
+                self.has_sources = false;
                 0.0
             }
         };
@@ -489,8 +494,10 @@ impl Conduction {
     /// Given fluxes and the heat other stages left (the source `Q_v` of Eq. 2.28) into `net`,
     /// their heat over `dt` booked per boundary; returns the heat the given fluxes supplied, J.
     fn add_fluxes(&mut self, net: &mut [f64], dt: f64) -> f64 {
-        for (n, &j) in net.iter_mut().zip(&self.source_j) {
-            *n += j / dt;
+        if self.has_sources {
+            for (n, &j) in net.iter_mut().zip(&self.source_j) {
+                *n += j / dt;
+            }
         }
         let mut supplied_j = 0.0;
         for (b, bc) in self.params.boundaries.iter().enumerate() {
